@@ -1,0 +1,310 @@
+//! `Model`: a compiled, immutable MuJoCo model (`mjModel`).
+
+use std::ffi::{c_char, CStr, CString};
+use std::path::Path;
+use std::ptr::NonNull;
+
+use mujoco_sys as sys;
+
+use super::error::{SimError, SimResult};
+use super::{handlers, xml};
+
+/// Kinds of named objects we look up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjKind {
+    Body,
+    Joint,
+    Geom,
+    Site,
+    Actuator,
+    Mesh,
+}
+
+impl ObjKind {
+    fn raw(self) -> sys::mjtObj {
+        use sys::mjtObj_ as o;
+        match self {
+            ObjKind::Body => o::mjOBJ_BODY,
+            ObjKind::Joint => o::mjOBJ_JOINT,
+            ObjKind::Geom => o::mjOBJ_GEOM,
+            ObjKind::Site => o::mjOBJ_SITE,
+            ObjKind::Actuator => o::mjOBJ_ACTUATOR,
+            ObjKind::Mesh => o::mjOBJ_MESH,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ObjKind::Body => "body",
+            ObjKind::Joint => "joint",
+            ObjKind::Geom => "geom",
+            ObjKind::Site => "site",
+            ObjKind::Actuator => "actuator",
+            ObjKind::Mesh => "mesh",
+        }
+    }
+}
+
+/// A compiled MuJoCo model. Immutable once loaded; share it between threads behind an `Arc`
+/// and give each thread its own [`Data`](super::Data).
+pub struct Model {
+    ptr: NonNull<sys::mjModel>,
+    origin: String,
+}
+
+// SAFETY: MuJoCo only reads mjModel during simulation (`const mjModel*` everywhere), and this
+// type exposes no way to mutate it after compilation.
+unsafe impl Send for Model {}
+unsafe impl Sync for Model {}
+
+impl Drop for Model {
+    fn drop(&mut self) {
+        // SAFETY: we own the pointer, allocated by mj_loadXML / mj_copyModel.
+        unsafe { sys::mj_deleteModel(self.ptr.as_ptr()) }
+    }
+}
+
+impl std::fmt::Debug for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model")
+            .field("origin", &self.origin)
+            .field("nq", &self.nq())
+            .field("nv", &self.nv())
+            .field("nu", &self.nu())
+            .field("nbody", &self.nbody())
+            .finish()
+    }
+}
+
+const ERR_LEN: usize = 1024;
+
+impl Model {
+    /// Loads an MJCF (or URDF) file. Relative asset paths resolve against the file's directory.
+    pub fn from_xml_file(path: impl AsRef<Path>) -> SimResult<Model> {
+        let path = path.as_ref();
+        handlers::init()?;
+        // Read it ourselves first: a clear I/O error beats MuJoCo's, and it must be text.
+        let text =
+            std::fs::read(path).map_err(|source| SimError::Io { path: path.into(), source })?;
+        let origin = path.display().to_string();
+        if std::str::from_utf8(&text).is_err() {
+            return Err(SimError::Xml { origin, message: "file is not UTF-8 text".into() });
+        }
+        let cpath = CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| {
+            SimError::Xml { origin: origin.clone(), message: "path contains a NUL byte".into() }
+        })?;
+        // SAFETY: valid C string, no VFS, error buffer of the size we pass.
+        unsafe { Self::load(&cpath, std::ptr::null(), origin) }
+    }
+
+    /// Loads an MJCF document held in memory. Relative mesh, texture and include paths resolve
+    /// against `base_dir`, as if the string were a file there; `origin` names it in errors.
+    pub fn from_xml_str(xml: &str, base_dir: impl AsRef<Path>, origin: &str) -> SimResult<Model> {
+        handlers::init()?;
+        let xml = xml::absolutize_asset_paths(xml, base_dir.as_ref(), origin)
+            .map_err(|message| SimError::Xml { origin: origin.to_string(), message })?;
+        let vfs = Vfs::with_file(VFS_NAME, xml.as_bytes()).ok_or_else(|| SimError::Xml {
+            origin: origin.to_string(),
+            message: format!("document of {} bytes does not fit MuJoCo's VFS", xml.len()),
+        })?;
+        let name = CString::new(VFS_NAME).expect("constant has no NUL");
+        // SAFETY: the VFS lives until after the call; MuJoCo copies what it needs.
+        unsafe { Self::load(&name, vfs.as_ptr(), origin.to_string()) }
+    }
+
+    unsafe fn load(name: &CStr, vfs: *const sys::mjVFS, origin: String) -> SimResult<Model> {
+        let mut err = [0 as c_char; ERR_LEN];
+        let loaded = handlers::guard(|| unsafe {
+            sys::mj_loadXML(name.as_ptr(), vfs, err.as_mut_ptr(), ERR_LEN as i32)
+        });
+        let message = |err: &[c_char]| {
+            // SAFETY: MuJoCo NUL-terminates within the buffer size it was given.
+            let s = unsafe { CStr::from_ptr(err.as_ptr()) }.to_string_lossy().trim().to_string();
+            if s.is_empty() {
+                "unknown error".to_string()
+            } else {
+                s
+            }
+        };
+        match loaded {
+            Ok(ptr) => match NonNull::new(ptr) {
+                Some(ptr) => Ok(Model { ptr, origin }),
+                None => Err(SimError::Load { origin, message: message(&err) }),
+            },
+            Err(fatal) => Err(SimError::Load { origin, message: fatal }),
+        }
+    }
+
+    /// Where this model came from (file path or the origin given to `from_xml_str`).
+    pub fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    /// The raw pointer, for FFI calls the safe layer does not wrap. Must not be mutated.
+    pub fn ffi(&self) -> *const sys::mjModel {
+        self.ptr.as_ptr()
+    }
+
+    fn raw(&self) -> &sys::mjModel {
+        // SAFETY: valid for our lifetime, never mutated.
+        unsafe { self.ptr.as_ref() }
+    }
+
+    pub fn nq(&self) -> usize {
+        self.raw().nq as usize
+    }
+    pub fn nv(&self) -> usize {
+        self.raw().nv as usize
+    }
+    pub fn nu(&self) -> usize {
+        self.raw().nu as usize
+    }
+    pub fn na(&self) -> usize {
+        self.raw().na as usize
+    }
+    pub fn nbody(&self) -> usize {
+        self.raw().nbody as usize
+    }
+    pub fn njnt(&self) -> usize {
+        self.raw().njnt as usize
+    }
+    pub fn ngeom(&self) -> usize {
+        self.raw().ngeom as usize
+    }
+    pub fn nsite(&self) -> usize {
+        self.raw().nsite as usize
+    }
+    pub fn nmesh(&self) -> usize {
+        self.raw().nmesh as usize
+    }
+    /// Physics timestep in seconds.
+    pub fn timestep(&self) -> f64 {
+        self.raw().opt.timestep
+    }
+    /// Length of the flattened state `[time, qpos, qvel]`.
+    pub fn state_len(&self) -> usize {
+        1 + self.nq() + self.nv()
+    }
+
+    /// Id of the named object, or an error naming what is missing.
+    pub fn id(&self, kind: ObjKind, name: &str) -> SimResult<usize> {
+        let unknown = || SimError::UnknownName {
+            model: self.origin.clone(),
+            kind: kind.as_str(),
+            name: name.to_string(),
+        };
+        let cname = CString::new(name).map_err(|_| unknown())?;
+        // SAFETY: valid model and C string; mj_name2id returns -1 when absent.
+        let id = unsafe { sys::mj_name2id(self.ffi(), kind.raw() as i32, cname.as_ptr()) };
+        usize::try_from(id).map_err(|_| unknown())
+    }
+    pub fn body_id(&self, name: &str) -> SimResult<usize> {
+        self.id(ObjKind::Body, name)
+    }
+    pub fn joint_id(&self, name: &str) -> SimResult<usize> {
+        self.id(ObjKind::Joint, name)
+    }
+    pub fn geom_id(&self, name: &str) -> SimResult<usize> {
+        self.id(ObjKind::Geom, name)
+    }
+    pub fn site_id(&self, name: &str) -> SimResult<usize> {
+        self.id(ObjKind::Site, name)
+    }
+    pub fn actuator_id(&self, name: &str) -> SimResult<usize> {
+        self.id(ObjKind::Actuator, name)
+    }
+
+    /// Name of object `id`, if it has one.
+    pub fn name(&self, kind: ObjKind, id: usize) -> Option<&str> {
+        // SAFETY: mj_id2name bounds-checks the id and returns NULL for unnamed/out-of-range.
+        let p = unsafe { sys::mj_id2name(self.ffi(), kind.raw() as i32, id as i32) };
+        if p.is_null() {
+            return None;
+        }
+        // SAFETY: names live in the model's name buffer for the model's lifetime.
+        unsafe { CStr::from_ptr(p) }.to_str().ok().filter(|s| !s.is_empty())
+    }
+
+    fn arr<T>(&self, ptr: *const T, len: usize) -> &[T] {
+        if len == 0 || ptr.is_null() {
+            return &[];
+        }
+        // SAFETY: MuJoCo arrays of the documented length, alive as long as the model.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
+    }
+
+    /// Start of joint `j` in qpos.
+    pub fn jnt_qposadr(&self, j: usize) -> usize {
+        self.arr(self.raw().jnt_qposadr, self.njnt())[j] as usize
+    }
+    /// Start of joint `j` in qvel.
+    pub fn jnt_dofadr(&self, j: usize) -> usize {
+        self.arr(self.raw().jnt_dofadr, self.njnt())[j] as usize
+    }
+    /// `[lo, hi]` control range of actuator `a`.
+    pub fn actuator_ctrlrange(&self, a: usize) -> [f64; 2] {
+        let r = self.arr(self.raw().actuator_ctrlrange, 2 * self.nu());
+        [r[2 * a], r[2 * a + 1]]
+    }
+    /// Whether actuator `a` clamps its control to `actuator_ctrlrange`.
+    pub fn actuator_ctrllimited(&self, a: usize) -> bool {
+        self.arr(self.raw().actuator_ctrllimited, self.nu())[a] != 0
+    }
+    /// Geom size parameters (meaning depends on the geom type).
+    pub fn geom_size(&self, g: usize) -> [f64; 3] {
+        let s = self.arr(self.raw().geom_size, 3 * self.ngeom());
+        [s[3 * g], s[3 * g + 1], s[3 * g + 2]]
+    }
+    /// Body owning geom `g`.
+    pub fn geom_bodyid(&self, g: usize) -> usize {
+        self.arr(self.raw().geom_bodyid, self.ngeom())[g] as usize
+    }
+    /// Mass of body `b`.
+    pub fn body_mass(&self, b: usize) -> f64 {
+        self.arr(self.raw().body_mass, self.nbody())[b]
+    }
+    /// Initial (`qpos0`) configuration.
+    pub fn qpos0(&self) -> &[f64] {
+        self.arr(self.raw().qpos0, self.nq())
+    }
+}
+
+const VFS_NAME: &str = "__dgn_inline_model__.xml";
+
+/// A heap-allocated MuJoCo virtual file system (the struct is ~2 MB: never on the stack).
+struct Vfs(Box<std::mem::MaybeUninit<sys::mjVFS>>);
+
+impl Vfs {
+    fn with_file(name: &str, content: &[u8]) -> Option<Vfs> {
+        let mut vfs = Vfs(Box::new_uninit());
+        let cname = CString::new(name).ok()?;
+        let size = i32::try_from(content.len()).ok()?;
+        // SAFETY: mj_defaultVFS initialises the whole struct; mj_makeEmptyFileVFS allocates a
+        // buffer of `size` bytes that we fill.
+        unsafe {
+            sys::mj_defaultVFS(vfs.0.as_mut_ptr());
+            let raw = vfs.0.assume_init_mut();
+            if sys::mj_makeEmptyFileVFS(raw, cname.as_ptr(), size) != 0 {
+                return None; // Drop frees whatever was allocated
+            }
+            let idx = (raw.nfile - 1) as usize;
+            std::ptr::copy_nonoverlapping(
+                content.as_ptr(),
+                raw.filedata[idx] as *mut u8,
+                content.len(),
+            );
+        }
+        Some(vfs)
+    }
+
+    fn as_ptr(&self) -> *const sys::mjVFS {
+        self.0.as_ptr()
+    }
+}
+
+impl Drop for Vfs {
+    fn drop(&mut self) {
+        // SAFETY: initialised in with_file; frees the file buffers.
+        unsafe { sys::mj_deleteVFS(self.0.assume_init_mut()) }
+    }
+}
