@@ -1,5 +1,19 @@
-//! robosuite 1.4.1 manipulation tasks re-implemented in Rust over MuJoCo.
+//! robosuite 1.4.1 manipulation tasks (Lift, Can, Square, ToolHang) re-implemented in Rust over
+//! MuJoCo, for a Panda arm under `OSC_POSE` control.
 //!
-//! [`sim`] is the safe MuJoCo layer the tasks are built on.
+//! [`sim`] is the safe MuJoCo layer the tasks are built on; [`RobosuiteEnv`] is the environment.
 
+pub mod env;
+pub mod foreign;
+pub mod math;
+pub mod obs;
+pub mod osc;
+pub mod placement;
+pub mod robomimic;
+pub mod robot;
 pub mod sim;
+pub mod tasks;
+
+pub use env::{assets_dir, EnvConfig, RobosuiteEnv, StepOutput};
+pub use obs::Obs;
+pub use tasks::TaskKind;
