@@ -46,3 +46,88 @@ fn bad_arguments_fail_with_usage() {
     assert_eq!(code, 2);
     assert!(err.contains("invalid value 'many'"), "{err}");
 }
+
+const LIFT_DEMO: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/robosuite_lift_demo.hdf5");
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("dgn-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn replay_json_reproduces_the_bundled_human_demos() {
+    let (code, out, err) = dgn(&["replay", LIFT_DEMO, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
+    assert_eq!(v["file"], LIFT_DEMO);
+    let demos = v["demos"].as_array().unwrap();
+    assert_eq!(demos.len(), 3);
+    for d in demos {
+        assert!(d["max_qpos_err"].as_f64().unwrap() <= 1e-4, "{d}");
+        assert_eq!(d["recorded_success"], true);
+        assert_eq!(d["replayed_success"], true);
+        assert!(d["steps"].as_u64().unwrap() > 300);
+        assert!(d["max_obs_err"].is_object());
+    }
+    assert_eq!(demos[0]["name"], "demo_1");
+    assert!(v["max_qpos_err"].as_f64().unwrap() <= 1e-4);
+}
+
+#[test]
+fn replay_of_a_non_hdf5_file_fails_clearly() {
+    let p = tmp("not.hdf5");
+    std::fs::write(&p, b"this is not HDF5").unwrap();
+    let (code, _, err) = dgn(&["replay", p.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not.hdf5") && err.contains("not a readable HDF5 file"), "{err}");
+}
+
+#[test]
+fn replay_of_a_truncated_file_fails_clearly() {
+    let bytes = std::fs::read(LIFT_DEMO).unwrap();
+    let p = tmp("truncated.hdf5");
+    std::fs::write(&p, &bytes[..bytes.len() / 3]).unwrap();
+    let (code, _, err) = dgn(&["replay", p.to_str().unwrap(), "--task", "lift"]);
+    assert_eq!(code, 1);
+    assert!(err.starts_with("error: ") && err.contains("truncated.hdf5"), "{err}");
+}
+
+#[test]
+fn replay_names_the_missing_dataset() {
+    let p = tmp("nostates.hdf5");
+    {
+        let f = hdf5::File::create(&p).unwrap();
+        let g = f.create_group("data/demo_0").unwrap();
+        g.new_dataset::<f64>().shape([3, 7]).create("actions").unwrap();
+    }
+    let (code, _, err) = dgn(&["replay", p.to_str().unwrap(), "--task", "lift"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("nostates.hdf5") && err.contains("data/demo_0/states"), "{err}");
+    // And without --task, the file cannot say which task it is.
+    let (code, _, err) = dgn(&["replay", p.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("cannot tell the task"), "{err}");
+}
+
+#[test]
+fn replay_rejects_an_unknown_task() {
+    let (code, _, err) = dgn(&["replay", LIFT_DEMO, "--task", "stack"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown task \"stack\""), "{err}");
+}
+
+#[test]
+fn bench_env_reports_ratios() {
+    let (code, out, err) =
+        dgn(&["bench", "env", "--task", "lift", "--steps", "20", "--reps", "1", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let m = &v["median"];
+    assert_eq!(m["task"], "lift");
+    assert!(m["env_steps_per_s"].as_f64().unwrap() > 0.0);
+    let ratio = m["overhead_ratio"].as_f64().unwrap();
+    // An env step is 25 mj_steps plus the controller: more than the physics alone.
+    assert!(ratio > 0.5 && ratio.is_finite(), "{ratio}");
+}

@@ -235,6 +235,29 @@ impl RobosuiteEnv {
         self.task.success(&self.data, &self.robot)
     }
 
+    /// Observations with kinematics recomputed for the current state, as robomimic's
+    /// `get_observation` after `reset_to` gives them (what `dataset_states_to_obs.py` stores).
+    pub fn observe_fresh(&mut self) -> SimResult<Obs> {
+        self.data.forward()?;
+        Ok(self.observe())
+    }
+
+    /// Task success of an arbitrary flattened state; the env's own state is restored after.
+    pub fn success_of_state(&mut self, state: &[f64]) -> SimResult<bool> {
+        let saved = self.data.state();
+        self.data.set_state(state)?;
+        self.data.forward()?;
+        let ok = self.success();
+        self.data.set_state(&saved)?;
+        self.data.forward()?;
+        Ok(ok)
+    }
+
+    /// Mutable simulation access for tools (benchmarks, scripted experts with privileged state).
+    pub fn data_mut(&mut self) -> &mut Data {
+        &mut self.data
+    }
+
     /// All robosuite observation keys, in robosuite 1.4.1's order.
     pub fn observe(&self) -> Obs {
         let mut obs = Obs::default();
@@ -256,5 +279,61 @@ impl RobosuiteEnv {
     /// The flattened `[time, qpos, qvel]` state.
     pub fn state(&self) -> Vec<f64> {
         self.data.state()
+    }
+}
+
+/// N environments on one shared `Model`, stepped in parallel, one thread per env (evaluation).
+pub struct VecEnv {
+    envs: Vec<RobosuiteEnv>,
+}
+
+impl VecEnv {
+    /// `n` envs sharing one compiled model of `cfg.task`.
+    pub fn new(cfg: EnvConfig, n: usize) -> SimResult<VecEnv> {
+        let model = Arc::new(Model::from_xml_file(assets_dir().join(cfg.task.scene()))?);
+        let envs = (0..n)
+            .map(|_| RobosuiteEnv::with_model(cfg.clone(), model.clone()))
+            .collect::<SimResult<_>>()?;
+        Ok(VecEnv { envs })
+    }
+
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    pub fn envs(&mut self) -> &mut [RobosuiteEnv] {
+        &mut self.envs
+    }
+
+    /// Resets env `i` with seed `seeds[i]`, in parallel.
+    pub fn reset(&mut self, seeds: &[u64]) -> SimResult<Vec<Obs>> {
+        assert_eq!(seeds.len(), self.envs.len(), "one seed per env");
+        std::thread::scope(|s| {
+            let handles: Vec<_> = self
+                .envs
+                .iter_mut()
+                .zip(seeds)
+                .map(|(e, &seed)| s.spawn(move || e.reset(seed)))
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("env thread panicked")).collect()
+        })
+    }
+
+    /// Steps env `i` with `actions[i]`, in parallel.
+    pub fn step(&mut self, actions: &[Vec<f64>]) -> SimResult<Vec<StepOutput>> {
+        assert_eq!(actions.len(), self.envs.len(), "one action per env");
+        std::thread::scope(|s| {
+            let handles: Vec<_> = self
+                .envs
+                .iter_mut()
+                .zip(actions)
+                .map(|(e, a)| s.spawn(move || e.step(a)))
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("env thread panicked")).collect()
+        })
     }
 }

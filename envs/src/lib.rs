@@ -14,6 +14,6 @@ pub mod robot;
 pub mod sim;
 pub mod tasks;
 
-pub use env::{assets_dir, EnvConfig, RobosuiteEnv, StepOutput};
+pub use env::{assets_dir, EnvConfig, RobosuiteEnv, StepOutput, VecEnv};
 pub use obs::Obs;
 pub use tasks::TaskKind;

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use envs::sim::{Data, Model, ObjKind, Warning};
+use envs::TaskKind;
 
 #[derive(Parser)]
 #[command(name = "dgn", version, about = "Data-Guided Noise on robosuite tasks over MuJoCo")]
@@ -25,12 +26,51 @@ enum Command {
         #[arg(long, default_value_t = 2000)]
         steps: usize,
     },
+    /// Replay every demo of a robosuite/robomimic HDF5 file open-loop against its recorded states.
+    Replay {
+        file: PathBuf,
+        /// Task, if the file does not say (lift, can, square, tool_hang).
+        #[arg(long, value_parser = parse_task)]
+        task: Option<TaskKind>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        what: Bench,
+    },
+}
+
+#[derive(Subcommand)]
+enum Bench {
+    /// Single-thread env steps/s under random actions vs raw mj_step on the same model.
+    Env {
+        #[arg(long, value_parser = parse_task, default_value = "lift")]
+        task: TaskKind,
+        #[arg(long, default_value_t = 400)]
+        steps: usize,
+        #[arg(long, default_value_t = 3)]
+        reps: usize,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn parse_task(s: &str) -> Result<TaskKind, String> {
+    TaskKind::parse(s)
+        .ok_or_else(|| format!("unknown task {s:?}; expected one of lift, can, square, tool_hang"))
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Model { file, steps } => model_info(&file, steps),
+        Command::Replay { file, task, json } => replay(&file, task, json),
+        Command::Bench { what: Bench::Env { task, steps, reps, json } } => {
+            bench_env(task, steps, reps, json)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -41,7 +81,54 @@ fn main() -> ExitCode {
     }
 }
 
-fn model_info(file: &std::path::Path, steps: usize) -> Result<(), Box<dyn std::error::Error>> {
+type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+fn replay(file: &std::path::Path, task: Option<TaskKind>, json: bool) -> CliResult {
+    let r = dgn_rs::replay::replay_file(file, task)?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!("{}: max |Δqpos| {:.3e}", r.file, r.max_qpos_err);
+    for d in &r.demos {
+        println!(
+            "  {:<10} {:>5} steps  max |Δqpos| {:.3e}  success recorded {} replayed {}",
+            d.name, d.steps, d.max_qpos_err, d.recorded_success, d.replayed_success
+        );
+        for (k, e) in &d.max_obs_err {
+            println!("      obs {k:<28} {e:.3e}");
+        }
+    }
+    Ok(())
+}
+
+fn bench_env(task: TaskKind, steps: usize, reps: usize, json: bool) -> CliResult {
+    if steps == 0 || reps == 0 {
+        return Err("--steps and --reps must be positive".into());
+    }
+    let mut runs: Vec<_> = (0..reps)
+        .map(|r| dgn_rs::bench::bench_env(task, steps, r as u64))
+        .collect::<Result<_, _>>()?;
+    runs.sort_by(|a, b| a.env_steps_per_s.total_cmp(&b.env_steps_per_s));
+    let median = runs[runs.len() / 2].clone();
+    if json {
+        println!("{}", serde_json::json!({"median": median, "runs": runs}));
+        return Ok(());
+    }
+    println!(
+        "{task}: {:.1} env steps/s (median of {reps}; min {:.1}, max {:.1}); env step {:.0} µs; raw mj_step {:.1} µs; env step / (25 × mj_step) = {:.3}; {:.1} contacts",
+        median.env_steps_per_s,
+        runs[0].env_steps_per_s,
+        runs[runs.len() - 1].env_steps_per_s,
+        median.env_step_us,
+        median.mj_step_us,
+        median.overhead_ratio,
+        median.mean_contacts
+    );
+    Ok(())
+}
+
+fn model_info(file: &std::path::Path, steps: usize) -> CliResult {
     let version = envs::sim::mujoco_version()?;
     let t0 = Instant::now();
     let model = Arc::new(Model::from_xml_file(file)?);

@@ -1,0 +1,120 @@
+//! RobosuiteEnv behaviour that parity fixtures do not cover: seeded determinism, the randomised
+//! reset, bad input, instability handling and parallel envs on one model.
+
+use envs::sim::SimError;
+use envs::{EnvConfig, RobosuiteEnv, TaskKind, VecEnv};
+
+fn lift() -> RobosuiteEnv {
+    RobosuiteEnv::new(EnvConfig::new(TaskKind::Lift)).unwrap()
+}
+
+fn rollout(env: &mut RobosuiteEnv, seed: u64, n: usize) -> Vec<Vec<f64>> {
+    env.reset(seed).unwrap();
+    (0..n)
+        .map(|t| {
+            let a = [
+                0.3 * (t as f64 * 0.4).sin(),
+                -0.2,
+                0.1,
+                0.0,
+                0.05,
+                0.0,
+                if t < 5 { -1.0 } else { 1.0 },
+            ];
+            env.step(&a).unwrap();
+            env.state()
+        })
+        .collect()
+}
+
+#[test]
+fn same_seed_same_episode_different_seed_different_episode() {
+    let (mut a, mut b) = (lift(), lift());
+    let ra = rollout(&mut a, 7, 15);
+    assert_eq!(ra, rollout(&mut b, 7, 15));
+    assert_eq!(ra, rollout(&mut a, 7, 15), "reset(seed) reseeds: no hidden RNG state");
+    assert_ne!(ra, rollout(&mut b, 8, 15));
+}
+
+#[test]
+fn randomised_reset_matches_robosuite_distributions() {
+    let mut env = lift();
+    let nominal = envs::robot::PANDA_INIT_QPOS;
+    let mut max_dev: f64 = 0.0;
+    for seed in 0..50 {
+        env.reset(seed).unwrap();
+        let q = env.data().qpos();
+        // Cube: x, y within ±3 cm of the table centre, resting 1 cm above the table top.
+        assert!(q[9].abs() <= 0.03 && q[10].abs() <= 0.03, "cube xy {:?}", &q[9..11]);
+        assert!((q[11] - 0.81 - 0.021).abs() < 0.002, "cube z {}", q[11]);
+        // Rotation only about z: the wxyz quaternion has zero x and y.
+        assert!(q[13].abs() < 1e-12 && q[14].abs() < 1e-12);
+        assert_eq!(&q[7..9], &envs::robot::GRIPPER_INIT_QPOS);
+        for i in 0..7 {
+            max_dev = max_dev.max((q[i] - nominal[i]).abs());
+        }
+        assert!(!env.success());
+        // The controller's nullspace target is the noisy pose, as robosuite builds it there.
+        assert_eq!(env.robot().osc.initial_joint(), <[f64; 7]>::try_from(&q[..7]).unwrap());
+    }
+    // σ = 0.02 rad per joint: 350 draws fill ~±3σ but no more than ~5σ.
+    assert!(max_dev > 0.04 && max_dev < 0.1, "{max_dev}");
+}
+
+#[test]
+fn bad_action_and_state_lengths_are_errors() {
+    let mut env = lift();
+    let err = env.step(&[0.0; 6]).unwrap_err();
+    assert!(matches!(err, SimError::Length { expected: 7, got: 6, .. }), "{err}");
+    let err = env.reset_to(&[0.0; 31], None).unwrap_err().to_string();
+    assert!(err.contains("length 31") && err.contains("32"), "{err}");
+}
+
+#[test]
+fn foreign_model_file_errors_name_the_origin() {
+    let mut env = lift();
+    let state = env.state();
+    let err = env
+        .reset_to(&state, Some(("<mujoco><worldbody>", "demo.hdf5:data/demo_1@model_file")))
+        .unwrap_err();
+    assert!(err.to_string().contains("demo.hdf5:data/demo_1@model_file"), "{err}");
+}
+
+#[test]
+fn unstable_simulation_ends_the_episode_with_a_flag() {
+    let mut env = lift();
+    env.reset(0).unwrap();
+    // Make the next integration blow up: absurd joint velocities.
+    env.data_mut().qvel_mut()[0] = 1e12;
+    let out = env.step(&[0.0; 7]).unwrap();
+    assert!(out.unstable && out.done && !out.success, "{out:?}");
+}
+
+#[test]
+fn episodes_end_at_the_horizon_or_on_success() {
+    let mut env =
+        RobosuiteEnv::new(EnvConfig { horizon: 3, ..EnvConfig::new(TaskKind::Lift) }).unwrap();
+    env.reset(1).unwrap();
+    let dones: Vec<bool> = (0..3).map(|_| env.step(&[0.0; 7]).unwrap().done).collect();
+    assert_eq!(dones, [false, false, true]);
+}
+
+#[test]
+fn vec_env_shares_one_model_and_matches_single_envs() {
+    let cfg = EnvConfig::new(TaskKind::Lift);
+    let mut v = VecEnv::new(cfg.clone(), 3).unwrap();
+    let model = v.envs()[0].model().clone();
+    assert!(v.envs().iter().all(|e| std::sync::Arc::ptr_eq(e.model(), &model)));
+    v.reset(&[1, 2, 3]).unwrap();
+    let actions = vec![vec![0.2, 0.0, -0.1, 0.0, 0.0, 0.1, 1.0]; 3];
+    for _ in 0..5 {
+        v.step(&actions).unwrap();
+    }
+    let mut single = RobosuiteEnv::new(cfg).unwrap();
+    single.reset(2).unwrap();
+    for _ in 0..5 {
+        single.step(&actions[0]).unwrap();
+    }
+    assert_eq!(v.envs()[1].state(), single.state());
+    assert_ne!(v.envs()[0].state(), single.state());
+}

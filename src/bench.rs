@@ -1,0 +1,81 @@
+//! `dgn bench env`: single-thread env steps/s under random actions, against the raw cost of the
+//! 25 `mj_step`s an env step contains, on the same model and from the same state.
+
+use std::time::Instant;
+
+use envs::sim::Data;
+use envs::{EnvConfig, RobosuiteEnv, TaskKind};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EnvBench {
+    pub task: String,
+    pub env_steps: usize,
+    pub env_steps_per_s: f64,
+    pub env_step_us: f64,
+    pub mj_step_us: f64,
+    /// env step time / (25 × raw mj_step time).
+    pub overhead_ratio: f64,
+    pub mean_contacts: f64,
+}
+
+/// Runs `steps` env steps with uniform random actions (resetting at episode ends), then the same
+/// number of 25-substep blocks of raw `mj_step` with the arm held by PD + bias torques.
+pub fn bench_env(task: TaskKind, steps: usize, seed: u64) -> Result<EnvBench, String> {
+    let cfg = EnvConfig::new(task);
+    let mut env = RobosuiteEnv::new(cfg).map_err(|e| e.to_string())?;
+    let mut rng = StdRng::seed_from_u64(seed);
+    env.reset(seed).map_err(|e| e.to_string())?;
+    let warm = 10;
+    let (mut contacts, mut t_env) = (0usize, 0.0);
+    let mut episode = 0;
+    for i in 0..steps + warm {
+        let a: Vec<f64> = (0..7).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let t0 = Instant::now();
+        let out = env.step(&a).map_err(|e| e.to_string())?;
+        if i >= warm {
+            t_env += t0.elapsed().as_secs_f64();
+            contacts += env.data().ncon();
+        }
+        if out.done {
+            episode += 1;
+            env.reset(seed + episode).map_err(|e| e.to_string())?;
+        }
+    }
+    // Raw physics on the same model from a fresh reset state.
+    env.reset(seed).map_err(|e| e.to_string())?;
+    let mut data = Data::new(env.model().clone()).map_err(|e| e.to_string())?;
+    data.set_state(&env.state()).map_err(|e| e.to_string())?;
+    let ids = env.robot().ids.clone();
+    let hold: Vec<f64> = ids.arm_qpos.iter().map(|&i| data.qpos()[i]).collect();
+    let substeps = envs::env::SUBSTEPS * steps;
+    let t0 = Instant::now();
+    for _ in 0..substeps {
+        // qfrc_bias is from the previous step's forward pass: a PD + gravity hold, as the
+        // feasibility study measured raw mj_step.
+        for (j, &target) in hold.iter().enumerate() {
+            let (q, qd, b) = (
+                data.qpos()[ids.arm_qpos[j]],
+                data.qvel()[ids.arm_dof[j]],
+                data.qfrc_bias()[ids.arm_dof[j]],
+            );
+            let u =
+                (b + 100.0 * (target - q) - 20.0 * qd).clamp(ids.torque_lo[j], ids.torque_hi[j]);
+            data.ctrl_mut()[ids.arm_act[j]] = u;
+        }
+        data.step().map_err(|e| e.to_string())?;
+    }
+    let t_raw = t0.elapsed().as_secs_f64();
+    let env_step_us = 1e6 * t_env / steps as f64;
+    let mj_step_us = 1e6 * t_raw / substeps as f64;
+    Ok(EnvBench {
+        task: task.name().to_string(),
+        env_steps: steps,
+        env_steps_per_s: steps as f64 / t_env,
+        env_step_us,
+        mj_step_us,
+        overhead_ratio: env_step_us / (envs::env::SUBSTEPS as f64 * mj_step_us),
+        mean_contacts: contacts as f64 / steps as f64,
+    })
+}

@@ -1,0 +1,4 @@
+//! The root package: the `dgn` command line's subcommands, over `envs` and `dgn-core`.
+
+pub mod bench;
+pub mod replay;

@@ -1,0 +1,174 @@
+//! `dgn replay`: open-loop replay of every demo in a robosuite or robomimic HDF5 file against its
+//! recorded states (and observations, where the file has them).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use envs::robomimic::DemoFile;
+use envs::{EnvConfig, RobosuiteEnv, TaskKind};
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DemoReplay {
+    pub name: String,
+    pub steps: usize,
+    pub max_qpos_err: f64,
+    pub max_obs_err: BTreeMap<String, f64>,
+    pub recorded_success: bool,
+    pub replayed_success: bool,
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FileReplay {
+    pub file: String,
+    pub max_qpos_err: f64,
+    pub demos: Vec<DemoReplay>,
+}
+
+/// Which task a demo file is for: robomimic's `data@env_args` JSON, robosuite's `data@env`, or
+/// an IBRL-style `env_cfg.json` beside the file.
+pub fn detect_task(f: &DemoFile) -> Result<TaskKind, String> {
+    let mut tried = Vec::new();
+    if let Ok(args) = f.attr_string("data", "env_args") {
+        let v: serde_json::Value = serde_json::from_str(&args)
+            .map_err(|e| format!("{}: data@env_args is not JSON: {e}", f.path().display()))?;
+        if let Some(name) = v.get("env_name").and_then(|n| n.as_str()) {
+            return TaskKind::parse(name).ok_or_else(|| {
+                format!("{}: data@env_args names unsupported env {name:?}", f.path().display())
+            });
+        }
+        tried.push("data@env_args (no env_name)");
+    }
+    if let Ok(name) = f.attr_string("data", "env") {
+        return TaskKind::parse(&name).ok_or_else(|| {
+            format!("{}: data@env names unsupported env {name:?}", f.path().display())
+        });
+    }
+    tried.push("data@env");
+    let cfg = f.path().with_file_name("env_cfg.json");
+    if let Ok(text) = std::fs::read_to_string(&cfg) {
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", cfg.display()))?;
+        let name = v
+            .get("env_name")
+            .and_then(|n| n.as_str())
+            .ok_or_else(|| format!("{}: expected a string key \"env_name\"", cfg.display()))?;
+        return TaskKind::parse(name)
+            .ok_or_else(|| format!("{}: unsupported env_name {name:?}", cfg.display()));
+    }
+    tried.push("env_cfg.json beside the file");
+    Err(format!(
+        "{}: cannot tell the task (looked at {}); pass --task",
+        f.path().display(),
+        tried.join(", ")
+    ))
+}
+
+/// Replays every demo with robomimic's `reset_to` semantics from its first state and the file's
+/// `model_file`.
+pub fn replay_file(path: &Path, task: Option<TaskKind>) -> Result<FileReplay, String> {
+    let f = DemoFile::open(path).map_err(|e| e.to_string())?;
+    let task = match task {
+        Some(t) => t,
+        None => detect_task(&f)?,
+    };
+    let cfg =
+        EnvConfig { horizon: usize::MAX, terminate_on_success: false, ..EnvConfig::new(task) };
+    let mut env = RobosuiteEnv::new(cfg).map_err(|e| e.to_string())?;
+    let demos = f.demos().map_err(|e| e.to_string())?;
+    if demos.is_empty() {
+        return Err(format!("{}: data/ holds no demo_<k> groups", path.display()));
+    }
+    let mut out = Vec::new();
+    for name in demos {
+        let g = format!("data/{name}");
+        let states = f.array(&format!("{g}/states")).map_err(|e| e.to_string())?;
+        let actions = f.array(&format!("{g}/actions")).map_err(|e| e.to_string())?;
+        let xml = f.attr_string(&g, "model_file").map_err(|e| e.to_string())?;
+        let state_len = env.model().state_len();
+        if states.cols != state_len {
+            return Err(format!(
+                "{}: {g}/states has {} columns, but a {task} state has {state_len}",
+                path.display(),
+                states.cols
+            ));
+        }
+        if actions.cols != 7 || actions.rows == 0 || states.rows < actions.rows {
+            return Err(format!(
+                "{}: {g}/actions has shape ({}, {}); expected (T, 7) with T ≤ {} states",
+                path.display(),
+                actions.rows,
+                actions.cols,
+                states.rows
+            ));
+        }
+        let origin = format!("{}:{g}@model_file", path.display());
+        env.reset_to(states.row(0), Some((&xml, &origin))).map_err(|e| e.to_string())?;
+        let obs_keys: Vec<String> = f
+            .members(&format!("{g}/obs"))
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|k| env.observe().get(k).is_some())
+            .collect();
+        let obs_data: Vec<_> = obs_keys
+            .iter()
+            .map(|k| f.array(&format!("{g}/obs/{k}")).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?;
+        let mut max_obs_err: BTreeMap<String, f64> =
+            obs_keys.iter().map(|k| (k.clone(), 0.0)).collect();
+        let mut compare_obs = |env: &mut RobosuiteEnv, t: usize| -> Result<(), String> {
+            if obs_keys.is_empty() || t >= obs_data[0].rows {
+                return Ok(());
+            }
+            // robomimic stores obs regenerated from each state (fresh kinematics).
+            let o = env.observe_fresh().map_err(|e| e.to_string())?;
+            for (k, rec) in obs_keys.iter().zip(&obs_data) {
+                let ours = o.get(k).expect("key filtered above");
+                if ours.len() != rec.cols {
+                    return Err(format!(
+                        "{}: {g}/obs/{k} has {} columns, ours {}",
+                        path.display(),
+                        rec.cols,
+                        ours.len()
+                    ));
+                }
+                let e = ours.iter().zip(rec.row(t)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                let m = max_obs_err.get_mut(k).expect("key present");
+                *m = m.max(e);
+            }
+            Ok(())
+        };
+        compare_obs(&mut env, 0)?;
+        let nq = env.model().nq();
+        let (mut max_qpos_err, mut replayed_success) = (0.0f64, false);
+        // states[t] precedes actions[t]; compare while a recorded successor exists.
+        let steps = actions.rows.min(states.rows - 1).max(1);
+        for t in 0..steps {
+            let s = env.step(actions.row(t)).map_err(|e| e.to_string())?;
+            replayed_success |= s.success;
+            if t + 1 < states.rows {
+                let ours = env.state();
+                let e = ours[1..1 + nq]
+                    .iter()
+                    .zip(&states.row(t + 1)[1..1 + nq])
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                max_qpos_err = max_qpos_err.max(e);
+                compare_obs(&mut env, t + 1)?;
+            }
+        }
+        let mut recorded_success = false;
+        for t in 0..states.rows {
+            recorded_success |= env.success_of_state(states.row(t)).map_err(|e| e.to_string())?;
+        }
+        out.push(DemoReplay {
+            name,
+            steps,
+            max_qpos_err,
+            max_obs_err,
+            recorded_success,
+            replayed_success,
+        });
+    }
+    let max_qpos_err = out.iter().map(|d| d.max_qpos_err).fold(0.0, f64::max);
+    Ok(FileReplay { file: path.display().to_string(), max_qpos_err, demos: out })
+}
