@@ -118,15 +118,76 @@ SCENE_HEADER = (
 )
 
 
-def strip_visual(xml, m_full, header=SCENE_HEADER, meshdir="../", drop_attrs_222=False):
+def bodies_in_compile_order(root):
+    """Body elements in MuJoCo body id order (DFS pre-order; id 0 = worldbody)."""
+    out = [root.find("worldbody")]
+
+    def visit(body):
+        for ch in list(body):
+            if ch.tag == "body":
+                out.append(ch)
+                visit(ch)
+
+    visit(out[0])
+    return out
+
+
+def fmt(v):
+    return " ".join(repr(float(x)) for x in v)
+
+
+def _compiled_iquat(q):
+    import mujoco
+
+    xml = ('<mujoco><worldbody><body><inertial pos="0 0 0" quat="%s" mass="1" diaginertia="1 1 1"/>'
+           '<joint type="free"/></body></worldbody></mujoco>' % fmt(q))
+    return mujoco.MjModel.from_xml_string(xml).body_iquat[1].copy()
+
+
+def quat_preimage(target):
+    """A quaternion whose compiled (re-normalised) value equals target bit for bit (MuJoCo re-normalises
+    explicit <inertial quat>, which can move the last bit): target itself, else target scaled by a
+    deterministic pseudo-random factor in [0.5, 2) (first hit of up to 5000 tries)."""
+    target = np.asarray(target, dtype=np.float64)
+    if np.array_equal(_compiled_iquat(target), target):
+        return target
+    rng = np.random.RandomState(0)
+    for s in rng.uniform(0.5, 2.0, 5000):
+        q = target * s
+        if np.array_equal(_compiled_iquat(q), target):
+            return q
+    raise RuntimeError(f"no quaternion preimage found for {target!r}")
+
+
+def strip_visual(xml, m_full, header=SCENE_HEADER, meshdir="../", drop_attrs_222=False,
+                 explicit_inertia=False):
     """Return (physics-only xml string, report dict, list of mesh (rel, abs) pairs).
 
     xml must compile to m_full (python mujoco) with valid absolute mesh paths under robosuite/models/assets.
     drop_attrs_222: also delete ATTRS_NOT_IN_222 (asserting their value is the default), for XML saved by
-    mujoco 2.3.x (robomimic model_file) so that it loads in MuJoCo 2.2.2."""
+    mujoco 2.3.x (robomimic model_file) so that it loads in MuJoCo 2.2.2.
+    explicit_inertia: give every body without an <inertial> element an explicit one with m_full's compiled
+    ipos/iquat/mass/inertia (repr precision). Needed for compiled XML (model_file), which lacks
+    inertiagrouprange="0 0": there visual geoms take part in the inertia computation, which changes static
+    bodies' masses and, for multi-geom bodies, the principal-axes frame (iquat / order of diaginertia)."""
     import mujoco
 
     root = ET.fromstring(xml)
+    n_explicit = 0
+    if explicit_inertia:
+        bodies = bodies_in_compile_order(root)
+        assert len(bodies) == m_full.nbody, (len(bodies), m_full.nbody)
+        for bid, b in enumerate(bodies):
+            if bid == 0:
+                continue
+            assert b.get("name") == mujoco.mj_id2name(m_full, mujoco.mjtObj.mjOBJ_BODY, bid), bid
+            if b.find("inertial") is None:
+                el = ET.Element("inertial", {
+                    "pos": fmt(m_full.body_ipos[bid]), "quat": fmt(quat_preimage(m_full.body_iquat[bid])),
+                    "mass": repr(float(m_full.body_mass[bid])), "diaginertia": fmt(m_full.body_inertia[bid]),
+                })
+                b.insert(0, el)
+                n_explicit += 1
     dropped_attrs = {}
     if drop_attrs_222:
         for el in root.iter():
@@ -197,6 +258,7 @@ def strip_visual(xml, m_full, header=SCENE_HEADER, meshdir="../", drop_attrs_222
     out = ET.tostring(root, encoding="unicode") + "\n"
     report = dict(
         dropped_attrs_222=dropped_attrs,
+        explicit_inertials=n_explicit,
         dropped_geoms=len(dropped),
         dropped_meshes=len(dropped_mesh),
         dropped_textures=dropped_tex,
@@ -255,8 +317,14 @@ def c_check(scene_path, state_path, out_path, workdir):
         print("  [c] check failed:", r.stdout[-500:], r.stderr[-500:])
         return None
     res = json.loads(r.stdout)
-    res["final_qpos"] = np.loadtxt(out_path)
+    vals = np.loadtxt(out_path)
+    res["final_qpos"] = vals[:res["nq"]]
+    res["body_inertial"] = vals[res["nq"]:].reshape(res["nbody"], 11)  # mass, inertia3, ipos3, iquat4
     return res
+
+
+def body_inertial(m):
+    return np.concatenate([m.body_mass[:, None], m.body_inertia, m.body_ipos, m.body_iquat], axis=1)
 
 
 # ----------------------------------------------------------------------------- manifest
@@ -554,7 +622,9 @@ def main():
             assert s_full[k] == s_phys[k], (k, s_full[k], s_phys[k])
         # masses / inertias of all bodies must be unchanged
         dmass = float(np.max(np.abs(m.body_mass - m_full.body_mass)))
-        dinert = float(np.max(np.abs(m.body_inertia - m_full.body_inertia)))
+        dinert = float(max(np.max(np.abs(m.body_inertia - m_full.body_inertia)),
+                           np.max(np.abs(m.body_ipos - m_full.body_ipos)),
+                           np.max(np.abs(m.body_iquat - m_full.body_iquat))))
         r = env.robots[0]
         arm_dof = np.array(r._ref_joint_vel_indexes)
         arm_act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in r.robot_model.actuators])
@@ -591,6 +661,7 @@ def main():
                 v["mujoco_c_version"] = c_phys["version"]
                 v["sizes_phys_222_equal_232"] = all(c_phys[k] == s_phys[k] for k in keys)
                 v["hold_max_abs_dqpos_phys_222_vs_232"] = float(np.max(np.abs(c_phys["final_qpos"] - q_phys)))
+                v["body_inertial_phys_222_equal_232"] = bool(np.array_equal(c_phys["body_inertial"], body_inertial(m)))
                 print(f"  2.2.2 phys sizes equal: {v['sizes_phys_222_equal_232']}; hold 2.2.2 vs 2.3.2 (phys) max|dq| ="
                       f" {v['hold_max_abs_dqpos_phys_222_vs_232']:.3g}")
             if c_full is not None:

@@ -55,6 +55,7 @@ import numpy as np
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(REPO, "tests", "fixtures", "parity")
 ASSETS = os.path.join(REPO, "assets")
+sys.dont_write_bytecode = True  # no tools/__pycache__
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import export_scenes as XS  # noqa: E402  (strip_visual, held_arm_rollout, c_check)
 
@@ -63,8 +64,8 @@ PHYS_HEADER = (
     "     tools/record_parity_fixtures.py: visual-only geoms, their meshes, file textures and unused materials\n"
     "     removed; gravcomp=\"0\"/actdim=\"0\" removed (MuJoCo 2.2.2 rejects them). Mesh files are relative to\n"
     "     assets/ (robosuite's models/assets/ tree); meshdir=\"../\" resolves them for a file in assets/<dir>/,\n"
-    "     otherwise set meshdir to the absolute assets/ path. Note: static bodies without <inertial> (table,\n"
-    "     bins, pegs) get a different mass than in model_file (no effect on dynamics). -->\n"
+    "     otherwise set meshdir to the absolute assets/ path. Bodies without <inertial> got an explicit one with\n"
+    "     the inertia that model_file compiles to (its visual geoms take part, as inertiagrouprange is lost). -->\n"
 )
 
 
@@ -73,7 +74,8 @@ def phys_variant(env, xml):
 
     x = env.edit_model_xml(xml)
     m_full = mujoco.MjModel.from_xml_string(x)
-    phys, report, meshes = XS.strip_visual(x, m_full, header=PHYS_HEADER, meshdir="../", drop_attrs_222=True)
+    phys, report, meshes = XS.strip_visual(x, m_full, header=PHYS_HEADER, meshdir="../", drop_attrs_222=True,
+                                           explicit_inertia=True)
     for rel, _ in meshes:
         assert os.path.exists(os.path.join(ASSETS, rel)), f"mesh {rel} not shipped in assets/"
     return phys, m_full
@@ -428,9 +430,8 @@ def check_phys(env, dg, state0, tmp):
     m_phys = mujoco.MjModel.from_xml_path(p)
     for k in ("nq", "nv", "nu", "na", "nbody", "njnt", "nsite"):
         assert getattr(m_full, k) == getattr(m_phys, k), k
-    dyn = m_full.body_dofnum > 0
-    assert np.array_equal(m_full.body_mass[dyn], m_phys.body_mass[dyn])
-    assert np.array_equal(m_full.body_inertia[dyn], m_phys.body_inertia[dyn])
+    for fld in ("body_mass", "body_inertia", "body_ipos", "body_iquat"):
+        assert np.array_equal(getattr(m_full, fld), getattr(m_phys, fld)), fld
     arm, act, grip = np.arange(7), np.arange(7), np.array([7, 8])
     q_full, _ = XS.held_arm_rollout(m_full, state0, arm, act, grip)
     q_phys, _ = XS.held_arm_rollout(m_phys, state0, arm, act, grip)
@@ -442,6 +443,8 @@ def check_phys(env, dg, state0, tmp):
     if c is not None:
         out["phys_222_sizes_equal"] = all(c[k] == getattr(m_phys, k) for k in ("nq", "nv", "nu", "nbody", "ngeom"))
         out["hold_dqpos_phys_222_vs_232"] = float(np.max(np.abs(c["final_qpos"] - q_phys)))
+        out["body_inertial_phys_222_equal_full_232"] = bool(np.array_equal(c["body_inertial"], XS.body_inertial(m_full)))
+        assert out["body_inertial_phys_222_equal_full_232"]
     return out
 
 

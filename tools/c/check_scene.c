@@ -3,7 +3,8 @@
  *   check_scene SCENE.xml STATE.txt STEPS KP KD OUT_QPOS.txt
  * STATE.txt: 1+nq+nv numbers (time, qpos, qvel) = robosuite's flattened state.
  * Per step: mj_step1; ctrl[0..6] = qfrc_bias[0..6] + KP*(q0-q) - KD*qd (arm dofs 0..6);
- * ctrl[7..8] = (0.02, -0.02); mj_step2.  Final qpos written with %.17g.
+ * ctrl[7..8] = (0.02, -0.02); mj_step2.  Final qpos written with %.17g, followed by per body
+ * mass, inertia[3], ipos[3], iquat[4] (so the caller can compare the compiled inertias bit for bit).
  * Build: gcc -O2 -o check_scene tools/c/check_scene.c -lmujoco -lm   (not part of the Rust build) */
 #include <mujoco/mujoco.h>
 #include <stdio.h>
@@ -49,6 +50,13 @@ int main(int argc, char** argv) {
   }
   FILE* o = fopen(argv[6], "w");
   for (int i = 0; i < m->nq; i++) fprintf(o, "%.17g\n", d->qpos[i]);
+  /* then per body: mass, inertia[3], ipos[3], iquat[4] */
+  for (int b = 0; b < m->nbody; b++) {
+    fprintf(o, "%.17g\n", m->body_mass[b]);
+    for (int k = 0; k < 3; k++) fprintf(o, "%.17g\n", m->body_inertia[3 * b + k]);
+    for (int k = 0; k < 3; k++) fprintf(o, "%.17g\n", m->body_ipos[3 * b + k]);
+    for (int k = 0; k < 4; k++) fprintf(o, "%.17g\n", m->body_iquat[4 * b + k]);
+  }
   fclose(o);
   printf("{\"version\": \"%s\", \"nq\": %d, \"nv\": %d, \"nu\": %d, \"na\": %d, \"nbody\": %d, \"njnt\": %d, "
          "\"ngeom\": %d, \"nsite\": %d, \"nmesh\": %d, \"mean_ncon\": %g}\n",
