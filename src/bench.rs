@@ -18,18 +18,27 @@ pub struct EnvBench {
     /// env step time / (25 × raw mj_step time).
     pub overhead_ratio: f64,
     pub mean_contacts: f64,
+    /// Mean wall time of a randomised `reset(seed)` (Lift re-sizes its cube: a model copy).
+    pub reset_ms: f64,
 }
 
-/// Runs `steps` env steps with uniform random actions (resetting at episode ends), then the same
-/// number of 25-substep blocks of raw `mj_step` with the arm held by PD + bias torques.
+/// Runs `steps` env steps with uniform random actions in one episode (as robosuite's benchmark,
+/// whose horizon is 1000, does), then the same number of 25-substep blocks of raw `mj_step` with
+/// the arm held by PD + bias torques. Resets are timed separately.
 pub fn bench_env(task: TaskKind, steps: usize, seed: u64) -> Result<EnvBench, String> {
-    let cfg = EnvConfig::new(task);
+    let cfg =
+        EnvConfig { horizon: usize::MAX, terminate_on_success: false, ..EnvConfig::new(task) };
     let mut env = RobosuiteEnv::new(cfg).map_err(|e| e.to_string())?;
     let mut rng = StdRng::seed_from_u64(seed);
+    let resets = 10;
+    let t0 = Instant::now();
+    for i in 0..resets {
+        env.reset(seed + i).map_err(|e| e.to_string())?;
+    }
+    let reset_ms = 1e3 * t0.elapsed().as_secs_f64() / resets as f64;
     env.reset(seed).map_err(|e| e.to_string())?;
     let warm = 10;
     let (mut contacts, mut t_env) = (0usize, 0.0);
-    let mut episode = 0;
     for i in 0..steps + warm {
         let a: Vec<f64> = (0..7).map(|_| rng.random_range(-1.0..1.0)).collect();
         let t0 = Instant::now();
@@ -38,9 +47,8 @@ pub fn bench_env(task: TaskKind, steps: usize, seed: u64) -> Result<EnvBench, St
             t_env += t0.elapsed().as_secs_f64();
             contacts += env.data().ncon();
         }
-        if out.done {
-            episode += 1;
-            env.reset(seed + episode).map_err(|e| e.to_string())?;
+        if out.unstable {
+            return Err(format!("{task}: simulation became unstable at bench step {i}"));
         }
     }
     // Raw physics on the same model from a fresh reset state.
@@ -77,5 +85,6 @@ pub fn bench_env(task: TaskKind, steps: usize, seed: u64) -> Result<EnvBench, St
         mj_step_us,
         overhead_ratio: env_step_us / (envs::env::SUBSTEPS as f64 * mj_step_us),
         mean_contacts: contacts as f64 / steps as f64,
+        reset_ms,
     })
 }

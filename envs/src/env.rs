@@ -26,6 +26,51 @@ pub fn assets_dir() -> PathBuf {
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets"))
 }
 
+/// How an episode replayed from a recorded state began (what robosuite did before its first step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplayStart {
+    /// Where the controller was built: its nullspace target and first-update snapshot.
+    pub controller_pose: [f64; 7],
+    /// Forced observable updates before the first step (see [`ObsClock`]).
+    pub forced_obs_updates: usize,
+    /// Whether the simulation was reset (`sim.reset()`, clearing the solver warm start) between
+    /// controller construction and setting the state.
+    pub sim_reset: bool,
+}
+
+impl ReplayStart {
+    /// robomimic's `reset_to` (and robosuite's DataCollectionWrapper): `reset_from_xml_string`
+    /// builds the controller at the nominal pose and forces one observable update,
+    /// `sim.reset()` + `set_state_from_flattened`, then `get_observation()` forces another.
+    pub fn robomimic() -> ReplayStart {
+        ReplayStart { controller_pose: PANDA_INIT_QPOS, forced_obs_updates: 2, sim_reset: true }
+    }
+
+    /// A randomised `env.reset()` whose controller was built at `controller_pose` (robosuite's
+    /// `controller.initial_joint`): one forced observable update. robosuite resets no sim there,
+    /// but its warm start then comes from forward passes at a construction state we do not know
+    /// exactly (objects at qpos0 interpenetrating); a cleared warm start replays it better
+    /// (measured: ToolHang 8e-6 vs 3.7 over 60 steps).
+    pub fn noisy(controller_pose: [f64; 7]) -> ReplayStart {
+        ReplayStart { controller_pose, forced_obs_updates: 1, sim_reset: true }
+    }
+}
+
+/// How each physics substep is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhysicsOrder {
+    /// `mj_step1` → controller → `mj_step2`: one forward pass per substep. The same physics as
+    /// robosuite's order up to the constraint solver's warm start (≈1e-7 over an episode).
+    #[default]
+    Fast,
+    /// robosuite 1.4.1's own order: `mj_forward` (environments/base.py:392), the controller's
+    /// `mj_forward` at each fresh update (base_controller.py:139), then `mj_step`. Each forward
+    /// also advances the solver warm start, so only this order replays robosuite bit for bit
+    /// (≈1e-13); it costs about twice as much.
+    Robosuite,
+}
+
 /// Everything that defines an environment. Defaults follow robosuite and the official DGN code.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
@@ -37,7 +82,19 @@ pub struct EnvConfig {
     pub terminate_on_success: bool,
     /// σ of the Gaussian joint noise at a randomised reset, radians (`"default"` = 0.02).
     pub init_noise: f64,
+    /// Contact and constraint capacity of the simulation (`<size nconmax njmax>`). robosuite asks
+    /// for 5000/5000, which in MuJoCo 2.2.2 makes every `mjData` ~200 MB (the dense `efc_AR` is
+    /// njmax²) and every reset a 70 ms memset. Capacity does not change the physics while it is
+    /// not exceeded; exceeding it raises MuJoCo's contact/constraint-full warning, which ends
+    /// the episode as unstable. The busiest task (Square under random actions) peaks near 60
+    /// contacts, ~350 constraint rows.
+    pub nconmax: usize,
+    pub njmax: usize,
+    /// Re-draw model parameters robosuite re-randomises at every hard reset (Lift's cube
+    /// half-size ~U[0.020, 0.022]³). Off: keep the scene's values.
+    pub randomize_model: bool,
     pub osc: OscConfig,
+    pub physics: PhysicsOrder,
 }
 
 impl Default for EnvConfig {
@@ -53,7 +110,11 @@ impl EnvConfig {
             horizon: task.default_horizon(),
             terminate_on_success: true,
             init_noise: 0.02,
+            randomize_model: true,
+            nconmax: 500,
+            njmax: 1000,
             osc: OscConfig::default(),
+            physics: PhysicsOrder::Fast,
         }
     }
 }
@@ -75,6 +136,8 @@ pub struct StepOutput {
 #[derive(Debug)]
 pub struct RobosuiteEnv {
     cfg: EnvConfig,
+    /// The scene as loaded; per-episode models are derived from it.
+    base_model: Arc<Model>,
     model: Arc<Model>,
     data: Data,
     task: Box<dyn Task>,
@@ -88,7 +151,7 @@ pub struct RobosuiteEnv {
 impl RobosuiteEnv {
     /// Loads the task's scene from [`assets_dir`].
     pub fn new(cfg: EnvConfig) -> SimResult<RobosuiteEnv> {
-        let model = Arc::new(Model::from_xml_file(assets_dir().join(cfg.task.scene()))?);
+        let model = Arc::new(load_scene(&cfg)?);
         RobosuiteEnv::with_model(cfg, model)
     }
 
@@ -97,10 +160,23 @@ impl RobosuiteEnv {
         let task = cfg.task.bind(&model)?;
         let ids = PandaIds::bind(&model)?;
         let mut data = Data::new(model.clone())?;
-        let robot = Panda::build(ids, cfg.osc.clone(), &mut data, PANDA_INIT_QPOS)?;
+        let mut robot = Panda::build(ids, cfg.osc.clone(), &mut data, PANDA_INIT_QPOS)?;
+        robot.osc.forward_in_update = cfg.physics == PhysicsOrder::Robosuite;
         let clock = ObsClock::new(model.timestep(), SUBSTEPS as f64 * model.timestep());
         let rng = StdRng::seed_from_u64(0);
-        let mut env = RobosuiteEnv { cfg, model, data, task, robot, rng, clock, t: 0, done: true };
+        let base_model = model.clone();
+        let mut env = RobosuiteEnv {
+            cfg,
+            base_model,
+            model,
+            data,
+            task,
+            robot,
+            rng,
+            clock,
+            t: 0,
+            done: true,
+        };
         env.reset(0)?;
         Ok(env)
     }
@@ -108,8 +184,13 @@ impl RobosuiteEnv {
     pub fn config(&self) -> &EnvConfig {
         &self.cfg
     }
+    /// The model of the current episode.
     pub fn model(&self) -> &Arc<Model> {
         &self.model
+    }
+    /// The scene as loaded, shared by envs built on it; episode models derive from it.
+    pub fn base_model(&self) -> &Arc<Model> {
+        &self.base_model
     }
     pub fn data(&self) -> &Data {
         &self.data
@@ -127,13 +208,19 @@ impl RobosuiteEnv {
     /// their init pose, and the objects re-sampled. The same seed gives the same episode.
     pub fn reset(&mut self, seed: u64) -> SimResult<Obs> {
         self.rng = StdRng::seed_from_u64(seed);
+        if self.cfg.randomize_model {
+            if let Some(model) = self.task.resample_model(&self.base_model, &mut self.rng) {
+                self.install_model(Arc::new(model?))?;
+            }
+        } else if !Arc::ptr_eq(&self.model, &self.base_model) {
+            self.install_model(self.base_model.clone())?;
+        }
         let mut arm = PANDA_INIT_QPOS;
         for q in &mut arm {
             let z: f64 = StandardNormal.sample(&mut self.rng);
             *q += self.cfg.init_noise * z;
         }
-        self.robot =
-            Panda::build(self.robot.ids.clone(), self.cfg.osc.clone(), &mut self.data, arm)?;
+        self.build_robot(arm)?;
         self.data.reset();
         for (i, &a) in self.robot.ids.arm_qpos.iter().enumerate() {
             self.data.qpos_mut()[a] = arm[i];
@@ -159,43 +246,50 @@ impl RobosuiteEnv {
     /// from `model_xml` (a robosuite `model_file`, remapped onto our assets), build the controller
     /// at the *nominal* init pose, then set the flattened state `[time, qpos, qvel]`.
     pub fn reset_to(&mut self, state: &[f64], model_xml: Option<(&str, &str)>) -> SimResult<Obs> {
-        // reset_from_xml_string's reset() and robomimic's get_observation() each force one
-        // observable update.
-        self.reset_to_with(state, model_xml, PANDA_INIT_QPOS, 2)
+        self.reset_to_with(state, model_xml, ReplayStart::robomimic())
     }
 
-    /// [`reset_to`](Self::reset_to) with the controller built at `controller_pose` and the
-    /// observable clock after `forced_obs_updates` forced updates. Replays an episode that started
-    /// from a randomised `env.reset()` with `(robosuite's controller.initial_joint, 1)`.
+    /// [`reset_to`](Self::reset_to) with explicit start semantics, e.g. [`ReplayStart::noisy`] to
+    /// replay an episode that began with a randomised `env.reset()`.
     pub fn reset_to_with(
         &mut self,
         state: &[f64],
         model_xml: Option<(&str, &str)>,
-        controller_pose: [f64; 7],
-        forced_obs_updates: usize,
+        start: ReplayStart,
     ) -> SimResult<Obs> {
         if let Some((xml, origin)) = model_xml {
-            let model = Arc::new(crate::foreign::load_model_file(xml, &assets_dir(), origin)?);
-            self.task = self.cfg.task.bind(&model)?;
-            let ids = PandaIds::bind(&model)?;
-            self.data = Data::new(model.clone())?;
-            self.robot = Panda::build(ids, self.cfg.osc.clone(), &mut self.data, controller_pose)?;
-            self.model = model;
-        } else {
-            self.robot = Panda::build(
-                self.robot.ids.clone(),
-                self.cfg.osc.clone(),
-                &mut self.data,
-                controller_pose,
-            )?;
+            let adapted = crate::foreign::adapt(xml, &assets_dir(), origin)
+                .and_then(|x| cap_sizes(&x, origin, &self.cfg))
+                .map_err(|message| SimError::Xml { origin: origin.to_string(), message })?;
+            let model = Arc::new(Model::from_xml_str(&adapted, assets_dir(), origin)?);
+            self.install_model(model)?;
         }
-        self.data.reset();
+        self.build_robot(start.controller_pose)?;
+        if start.sim_reset {
+            self.data.reset();
+        }
         self.data.set_state(state)?;
         self.data.forward()?;
-        self.clock.reset(forced_obs_updates);
+        self.clock.reset(start.forced_obs_updates);
         self.t = 0;
         self.done = false;
         Ok(self.observe())
+    }
+
+    fn build_robot(&mut self, pose: [f64; 7]) -> SimResult<()> {
+        self.robot =
+            Panda::build(self.robot.ids.clone(), self.cfg.osc.clone(), &mut self.data, pose)?;
+        self.robot.osc.forward_in_update = self.cfg.physics == PhysicsOrder::Robosuite;
+        Ok(())
+    }
+
+    /// Switches to another model of the same task: new data, task and robot bindings.
+    fn install_model(&mut self, model: Arc<Model>) -> SimResult<()> {
+        self.task = self.cfg.task.bind(&model)?;
+        self.robot.ids = PandaIds::bind(&model)?;
+        self.data = Data::new(model.clone())?;
+        self.model = model;
+        Ok(())
     }
 
     /// One env step of a 7-d action in [-1, 1]: 6 OSC deltas and the gripper command.
@@ -206,11 +300,19 @@ impl RobosuiteEnv {
         let mut unstable = false;
         let mut sampled = None;
         for i in 0..SUBSTEPS {
-            // mj_step1 → controller → mj_step2 equals robosuite's forward, control, mj_step.
-            self.data.step1()?;
-            self.robot.control(&mut self.data, action, i == 0)?;
-            self.data.step2()?;
-            if self.data.is_unstable() {
+            match self.cfg.physics {
+                PhysicsOrder::Fast => {
+                    self.data.step1()?;
+                    self.robot.control(&mut self.data, action, i == 0)?;
+                    self.data.step2()?;
+                }
+                PhysicsOrder::Robosuite => {
+                    self.data.forward()?;
+                    self.robot.control(&mut self.data, action, i == 0)?;
+                    self.data.step()?;
+                }
+            }
+            if self.data.is_unstable() || self.data.capacity_exceeded() {
                 unstable = true;
                 break;
             }
@@ -282,6 +384,29 @@ impl RobosuiteEnv {
     }
 }
 
+/// Loads `cfg.task`'s scene with the configured contact capacity.
+pub fn load_scene(cfg: &EnvConfig) -> SimResult<Model> {
+    let path = assets_dir().join(cfg.task.scene());
+    let xml = std::fs::read_to_string(&path)
+        .map_err(|source| SimError::Io { path: path.clone(), source })?;
+    let origin = path.display().to_string();
+    let xml = cap_sizes(&xml, &origin, cfg)
+        .map_err(|message| SimError::Xml { origin: origin.clone(), message })?;
+    let dir = path.parent().expect("scene path has a directory");
+    Model::from_xml_str(&xml, dir, &origin)
+}
+
+/// Sets `<size nconmax njmax>` to the configured capacity.
+fn cap_sizes(xml: &str, origin: &str, cfg: &EnvConfig) -> Result<String, String> {
+    crate::sim::xml::rewrite(xml, origin, |el| {
+        if el.name == "size" {
+            el.set("nconmax", cfg.nconmax.to_string());
+            el.set("njmax", cfg.njmax.to_string());
+        }
+        Ok(crate::sim::xml::Action::Keep)
+    })
+}
+
 /// N environments on one shared `Model`, stepped in parallel, one thread per env (evaluation).
 pub struct VecEnv {
     envs: Vec<RobosuiteEnv>,
@@ -290,7 +415,7 @@ pub struct VecEnv {
 impl VecEnv {
     /// `n` envs sharing one compiled model of `cfg.task`.
     pub fn new(cfg: EnvConfig, n: usize) -> SimResult<VecEnv> {
-        let model = Arc::new(Model::from_xml_file(assets_dir().join(cfg.task.scene()))?);
+        let model = Arc::new(load_scene(&cfg)?);
         let envs = (0..n)
             .map(|_| RobosuiteEnv::with_model(cfg.clone(), model.clone()))
             .collect::<SimResult<_>>()?;

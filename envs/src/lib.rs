@@ -14,6 +14,8 @@ pub mod robot;
 pub mod sim;
 pub mod tasks;
 
-pub use env::{assets_dir, EnvConfig, RobosuiteEnv, StepOutput, VecEnv};
+pub use env::{
+    assets_dir, load_scene, EnvConfig, PhysicsOrder, ReplayStart, RobosuiteEnv, StepOutput, VecEnv,
+};
 pub use obs::Obs;
 pub use tasks::TaskKind;

@@ -75,6 +75,9 @@ pub struct Osc {
     jacp: Vec<f64>,
     jacr: Vec<f64>,
     full_m: Vec<f64>,
+    /// Run `mj_forward` at each fresh update, as robosuite's `update()` does
+    /// (base_controller.py:139). Needed only to reproduce robosuite's call order bit for bit.
+    pub forward_in_update: bool,
 }
 
 impl Osc {
@@ -112,6 +115,7 @@ impl Osc {
             jacp: vec![0.0; 3 * nv],
             jacr: vec![0.0; 3 * nv],
             full_m: vec![0.0; nv * nv],
+            forward_in_update: false,
         };
         osc.update(data)?;
         osc.initial_joint = osc.state.q;
@@ -136,6 +140,9 @@ impl Osc {
     fn update(&mut self, data: &mut Data) -> SimResult<()> {
         if !self.fresh {
             return Ok(());
+        }
+        if self.forward_in_update {
+            data.forward()?;
         }
         let nv = data.model().nv();
         data.jac_site(self.site, &mut self.jacp, &mut self.jacr)?;
@@ -173,7 +180,7 @@ impl Osc {
         let drot = [d[3], d[4], d[5]];
         // `math.isclose(x, 0.0)` with default tolerances is true only for exact zeros (osc.py:259).
         if drot.iter().any(|&x| x != 0.0) {
-            let r = math::quat2mat_f32(math::axisangle2quat(drot));
+            let r = math::quat2mat_numba(math::axisangle2quat(drot));
             self.goal_ori = math::matmul(&r, &self.state.ee_ori);
         }
         self.goal_pos = math::add([d[0], d[1], d[2]], self.state.ee_pos);

@@ -46,7 +46,7 @@ fn randomised_reset_matches_robosuite_distributions() {
         let q = env.data().qpos();
         // Cube: x, y within ±3 cm of the table centre, resting 1 cm above the table top.
         assert!(q[9].abs() <= 0.03 && q[10].abs() <= 0.03, "cube xy {:?}", &q[9..11]);
-        assert!((q[11] - 0.81 - 0.021).abs() < 0.002, "cube z {}", q[11]);
+        assert!((0.81 + 0.020..0.81 + 0.022).contains(&q[11]), "cube z {}", q[11]);
         // Rotation only about z: the wxyz quaternion has zero x and y.
         assert!(q[13].abs() < 1e-12 && q[14].abs() < 1e-12);
         assert_eq!(&q[7..9], &envs::robot::GRIPPER_INIT_QPOS);
@@ -59,6 +59,34 @@ fn randomised_reset_matches_robosuite_distributions() {
     }
     // σ = 0.02 rad per joint: 350 draws fill ~±3σ but no more than ~5σ.
     assert!(max_dev > 0.04 && max_dev < 0.1, "{max_dev}");
+}
+
+#[test]
+fn lift_cube_size_is_redrawn_per_reset_like_robosuite() {
+    let mut env = lift();
+    let mut sizes = Vec::new();
+    for seed in 0..20 {
+        env.reset(seed).unwrap();
+        let m = env.model();
+        let g = m.geom_id("cube_g0").unwrap();
+        let h = m.geom_size(g);
+        assert!(h.iter().all(|&x| (0.020..0.022).contains(&x)), "{h:?}");
+        // Mass follows the size at density 1000, and the cube rests on the table.
+        let mass = m.body_mass(m.body_id("cube_main").unwrap());
+        assert!((mass - 8000.0 * h[0] * h[1] * h[2]).abs() < 1e-12);
+        assert!((env.data().qpos()[11] - (0.81 + h[2])).abs() < 1e-12);
+        sizes.push(h);
+    }
+    assert!(sizes.windows(2).all(|w| w[0] != w[1]));
+    // The base scene is never modified, and the same seed gives the same cube.
+    env.reset(3).unwrap();
+    let g = env.model().geom_id("cube_g0").unwrap();
+    assert_eq!(env.model().geom_size(g), sizes[3]);
+    assert_ne!(env.base_model().geom_size(g), sizes[3]);
+    let fixed =
+        RobosuiteEnv::new(EnvConfig { randomize_model: false, ..EnvConfig::new(TaskKind::Lift) })
+            .unwrap();
+    assert_eq!(fixed.model().geom_size(g), env.base_model().geom_size(g));
 }
 
 #[test]
@@ -101,10 +129,12 @@ fn episodes_end_at_the_horizon_or_on_success() {
 
 #[test]
 fn vec_env_shares_one_model_and_matches_single_envs() {
-    let cfg = EnvConfig::new(TaskKind::Lift);
+    // Without per-episode model randomisation the envs run on the one shared model.
+    let cfg = EnvConfig { randomize_model: false, ..EnvConfig::new(TaskKind::Lift) };
     let mut v = VecEnv::new(cfg.clone(), 3).unwrap();
     let model = v.envs()[0].model().clone();
     assert!(v.envs().iter().all(|e| std::sync::Arc::ptr_eq(e.model(), &model)));
+    assert!(v.envs().iter().all(|e| std::sync::Arc::ptr_eq(e.base_model(), &model)));
     v.reset(&[1, 2, 3]).unwrap();
     let actions = vec![vec![0.2, 0.0, -0.1, 0.0, 0.0, 0.1, 1.0]; 3];
     for _ in 0..5 {

@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use envs::robomimic::DemoFile;
-use envs::{EnvConfig, Obs, RobosuiteEnv, TaskKind};
+use envs::{EnvConfig, Obs, PhysicsOrder, ReplayStart, RobosuiteEnv, TaskKind};
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures").join(name)
@@ -36,11 +36,12 @@ pub struct Replay {
 
 /// Replays every episode of a parity fixture open-loop from its first state, with the reset
 /// semantics it was recorded under, comparing states, every obs key, rewards and success.
-pub fn replay_fixture(task: TaskKind, file: &str) -> Vec<Replay> {
+pub fn replay_fixture(task: TaskKind, file: &str, physics: PhysicsOrder) -> Vec<Replay> {
     let f = DemoFile::open(fixture(file)).unwrap();
     let mut env = RobosuiteEnv::new(EnvConfig {
         horizon: 10_000,
         terminate_on_success: false,
+        physics,
         ..EnvConfig::new(task)
     })
     .unwrap();
@@ -55,9 +56,9 @@ pub fn replay_fixture(task: TaskKind, file: &str) -> Vec<Replay> {
         let mode = f.attr_string(&g, "reset_mode").unwrap();
         let cj = f.array(&format!("{g}/controller_initial_joint")).unwrap();
         let pose: [f64; 7] = std::array::from_fn(|i| cj.data[i]);
-        // env.reset() forces one observable update, robomimic's reset_to two (see ObsClock).
-        let forced = if mode == "noisy" { 1 } else { 2 };
-        let obs0 = env.reset_to_with(states.row(0), Some((&xml, &g)), pose, forced).unwrap();
+        let start =
+            if mode == "noisy" { ReplayStart::noisy(pose) } else { ReplayStart::robomimic() };
+        let obs0 = env.reset_to_with(states.row(0), Some((&xml, &g)), start).unwrap();
         let keys: Vec<String> = obs0.keys().map(String::from).collect();
         let recorded: Vec<_> =
             keys.iter().map(|k| f.array(&format!("{g}/obs/{k}")).unwrap()).collect();
@@ -149,7 +150,7 @@ fn bundled_human_lift_demos_replay_open_loop_within_1e4() {
 
 #[test]
 fn lift_parity_traces() {
-    let runs = replay_fixture(TaskKind::Lift, "parity/lift.hdf5");
+    let runs = replay_fixture(TaskKind::Lift, "parity/lift.hdf5", PhysicsOrder::Fast);
     assert_eq!(runs.len(), 5);
     for r in &runs {
         // From the same state, the first observation matches to float32 rounding of robosuite's
@@ -157,17 +158,417 @@ fn lift_parity_traces() {
         assert!(r.obs0_err < 5e-7, "{r:?}");
         assert!(r.labels_equal, "{r:?}");
         if r.name == "demo_0" {
-            // A random episode whose arm hits a contact transition at step 24: robosuite's
-            // float32 goal-orientation rounding (≈1e-7) is amplified to 2e-4 there, 3.6e-2 by the
-            // end (measured). Bounded separately; the first 24 steps stay below 1e-5.
-            assert!(r.max_state_err < 0.1, "{r:?}");
+            // A random episode whose arm goes through a contact transition at step 25: the
+            // remaining ≈1e-7 solver-order differences are amplified to 4e-4 there, 8.8e-4 by the
+            // end (measured). Bounded separately; the first 24 steps stay below 1e-5 (5.3e-6).
+            assert!(r.max_state_err < 2e-3, "{r:?}");
             let before = r.state_err[..24].iter().copied().fold(0.0, f64::max);
             assert!(before < 1e-5, "first 24 steps: {before:.3e}");
         } else {
-            // Measured: 5.9e-6 (noisy, steered into the cube), ≤ 6.9e-7 (reset_to).
+            // Measured: 5.8e-6 (noisy, steered into the cube), ≤ 6.9e-7 (reset_to).
             assert!(r.max_state_err < 1.2e-5, "{r:?}");
-            // Measured ≤ 3.6e-7 on every key.
-            assert!(r.max_obs_err < 1e-6, "{r:?}");
+            // Measured ≤ 2.1e-7 on every key.
+            assert!(r.max_obs_err < 5e-7, "{r:?}");
         }
     }
+}
+
+/// State indices (into `[time, qpos, qvel]`) of a group of joints: qpos `q` and qvel `v` ranges.
+fn state_indices(nq: usize, q: std::ops::Range<usize>, v: std::ops::Range<usize>) -> Vec<usize> {
+    q.map(|i| 1 + i).chain(v.map(|i| 1 + nq + i)).collect()
+}
+
+/// The same open-loop replay as [`replay_fixture`], reporting the state error per step and per
+/// group of state indices (e.g. robot + task object vs. objects robosuite parks out of the scene),
+/// and per step the obs error. Returns per episode `(name, errs[t][group], obs_err[t])`.
+pub fn replay_state_groups(
+    task: TaskKind,
+    file: &str,
+    groups: &[Vec<usize>],
+    physics: PhysicsOrder,
+) -> Vec<(String, Vec<Vec<f64>>, Vec<f64>)> {
+    let f = DemoFile::open(fixture(file)).unwrap();
+    let mut env = RobosuiteEnv::new(EnvConfig {
+        horizon: 10_000,
+        terminate_on_success: false,
+        physics,
+        ..EnvConfig::new(task)
+    })
+    .unwrap();
+    let mut out = Vec::new();
+    for d in f.demos().unwrap() {
+        let g = format!("data/{d}");
+        let states = f.array(&format!("{g}/states")).unwrap();
+        let actions = f.array(&format!("{g}/actions")).unwrap();
+        let xml = f.attr_string(&g, "model_file").unwrap();
+        let mode = f.attr_string(&g, "reset_mode").unwrap();
+        let cj = f.array(&format!("{g}/controller_initial_joint")).unwrap();
+        let pose: [f64; 7] = std::array::from_fn(|i| cj.data[i]);
+        let start =
+            if mode == "noisy" { ReplayStart::noisy(pose) } else { ReplayStart::robomimic() };
+        let obs0 = env.reset_to_with(states.row(0), Some((&xml, &g)), start).unwrap();
+        let keys: Vec<String> = obs0.keys().map(String::from).collect();
+        let recorded: Vec<_> =
+            keys.iter().map(|k| f.array(&format!("{g}/obs/{k}")).unwrap()).collect();
+        let (mut errs, mut obs_errs) = (Vec::new(), Vec::new());
+        for t in 0..actions.rows {
+            let o = env.step(actions.row(t)).unwrap().obs;
+            let (s, r) = (env.state(), states.row(t + 1));
+            errs.push(
+                groups
+                    .iter()
+                    .map(|ix| ix.iter().map(|&i| (s[i] - r[i]).abs()).fold(0.0, f64::max))
+                    .collect(),
+            );
+            obs_errs.push(
+                keys.iter()
+                    .zip(&recorded)
+                    .map(|(k, rec)| max_abs(o.get(k).unwrap(), rec.row(t + 1)))
+                    .fold(0.0, f64::max),
+            );
+        }
+        out.push((d, errs, obs_errs));
+    }
+    out
+}
+
+fn max_of(v: &[f64]) -> f64 {
+    v.iter().copied().fold(0.0, f64::max)
+}
+
+/// Bounds for one recorded episode of a task (measured values are stated where each table is
+/// built). `onset`: the env step (1-based) of the contact event through which the replay
+/// diverges chaotically, if any; before it the "task" state (robot + the objects in play) and the
+/// obs are bounded by `pre_state` / `pre_obs`, over the whole episode by `state` / `obs`.
+struct Bounds {
+    demo: &'static str,
+    onset: Option<usize>,
+    pre_state: f64,
+    pre_obs: f64,
+    state: f64,
+    obs: f64,
+}
+
+/// `Bounds` for an episode without a chaotic event: the same bounds before and after.
+const fn smooth(demo: &'static str, state: f64, obs: f64) -> Bounds {
+    Bounds { demo, onset: None, pre_state: state, pre_obs: obs, state, obs }
+}
+
+/// Replays `file` twice (the shared [`replay_fixture`] and the grouped [`replay_state_groups`])
+/// and checks obs0, labels and the per-episode bounds. `groups[0]` is the task state; a second
+/// group, if any, holds objects robosuite parks out of the scene, checked by `parked`.
+fn check_task(
+    physics: PhysicsOrder,
+    task: TaskKind,
+    file: &str,
+    obs0_bound: f64,
+    groups: &[Vec<usize>],
+    bounds: &[Bounds],
+    parked: impl Fn(&str, &[f64]),
+) {
+    let runs = replay_fixture(task, file, physics);
+    let grouped = replay_state_groups(task, file, groups, physics);
+    assert_eq!(runs.len(), bounds.len());
+    for ((r, (name, errs, obs_errs)), b) in runs.iter().zip(&grouped).zip(bounds) {
+        assert_eq!((&r.name, name.as_str()), (&b.demo.to_string(), b.demo));
+        assert!(r.obs0_err < obs0_bound, "{r:?}");
+        assert!(r.labels_equal, "{r:?}");
+        let task_err: Vec<f64> = errs.iter().map(|e| e[0]).collect();
+        let k = b.onset.map_or(task_err.len(), |k| k - 1);
+        let (pre_s, pre_o) = (max_of(&task_err[..k]), max_of(&obs_errs[..k]));
+        eprintln!(
+            "{task} {name}: task state {:.2e} (before step {:?}: {pre_s:.2e}), obs {:.2e} \
+             (before: {pre_o:.2e})",
+            max_of(&task_err),
+            b.onset,
+            r.max_obs_err
+        );
+        assert!(pre_s < b.pre_state, "{name}: task state before {:?}: {pre_s:.3e}", b.onset);
+        assert!(pre_o < b.pre_obs, "{name}: obs before {:?}: {pre_o:.3e}", b.onset);
+        assert!(max_of(&task_err) < b.state, "{name}: task state {:.3e}", max_of(&task_err));
+        assert!(r.max_obs_err < b.obs, "{r:?}");
+        if groups.len() > 1 {
+            let p: Vec<f64> = errs.iter().map(|e| e[1]).collect();
+            parked(name, &p);
+        }
+    }
+}
+
+#[test]
+fn can_parity_traces() {
+    // state = [time, qpos 37, qvel 33]: robot qpos 0..9, Milk/Bread/Cereal 9..30 (qvel 9..27),
+    // Can 30..37 (qvel 27..33).
+    let mut task = state_indices(37, 0..9, 0..9);
+    task.extend(state_indices(37, 30..37, 27..33));
+    let parked = state_indices(37, 9..30, 9..27);
+    // Measured (task state before onset / whole episode; obs before onset / whole episode):
+    //   demo_0 noisy, random:    2.0e-6 / 2.0e-5;  2.0e-6 / 2.0e-5 (robot0_gripper_qvel)
+    //   demo_1 noisy, steer:     1.0e-6 / 7.7e-2;  2.1e-7 / 4.9e-3 (robot0_joint_vel)
+    //   demo_2 reset_to, steer:  9.1e-8 / 3.3e-3;  1.8e-7 / 6.0e-4 (robot0_joint_vel)
+    //   demo_3 reset_to, random: 7.8e-6;           2.2e-5 (robot0_gripper_qvel)
+    //   demo_4 reset_to, probe (can dropped into bin 3, success from step 1): 6.9e-9; 6.0e-8
+    // obs0 ≤ 1.5e-7 (the float32 Can_to_robot0_eef_quat; robosuite's float32 eigh in mat2quat).
+    // demo_1/demo_2: the hand touches the can at step 37 and the fingers close on it at 53; the
+    // contacts amplify the ≤ 1e-6 differences before them into 1e-3..1e-1 by the end. demo_0: the
+    // robot touches nothing, but at step 23 the parked Cereal catches up with the parked Bread in
+    // mid-air (below) and, through the shared constraint solve, the robot error jumps to 1.4e-5
+    // for a few steps.
+    let bounds = [
+        Bounds {
+            demo: "demo_0",
+            onset: Some(23),
+            pre_state: 4e-6,
+            pre_obs: 4e-6,
+            state: 4e-5,
+            obs: 4e-5,
+        },
+        Bounds {
+            demo: "demo_1",
+            onset: Some(37),
+            pre_state: 2e-6,
+            pre_obs: 5e-7,
+            state: 0.15,
+            obs: 1e-2,
+        },
+        // Whole-episode maxima after the chaotic onset re-measured (1.98e-2 / 1.30e-3) when the
+        // OSC switched to robosuite's bit-exact numba quat2mat: it tightened every pre-contact
+        // error, and moved the post-contact chaos (3.3e-3 / 6.0e-4 before) as chaos does.
+        Bounds {
+            demo: "demo_2",
+            onset: Some(37),
+            pre_state: 2e-7,
+            pre_obs: 4e-7,
+            state: 4e-2,
+            obs: 2.6e-3,
+        },
+        smooth("demo_3", 1.6e-5, 4.5e-5),
+        smooth("demo_4", 1.4e-8, 1.2e-7),
+    ];
+    // single_object_mode=2 parks Milk, Bread and Cereal at the *same* pose (10, 10, 10): in the
+    // first substep their interpenetrating meshes push each other apart (Milk up, Bread down at
+    // 13 m/s: the recorded states show it); Cereal catches up with Bread in mid-air at step 23,
+    // both hit the floor at 25, Milk (thrown up to 17 m) at ~65. The explosion is extremely
+    // stiff. From a reset_to state it replays to rounding up to step 22 (measured ≤ 8e-16); in the
+    // noisy episodes (which robosuite simulated on its exact model, replayed here on model_file's
+    // ~6-digit text) the ~1e-8 robot differences of the first steps reach it through the shared
+    // constraint solve (measured 2.9e-5 up to step 22). From step 23 on they diverge chaotically:
+    // measured 1.7 (noisy), 8.6e-3, 1.5e-3, 3.6e-5 (reset_to). They are far outside the
+    // workspace and in no observation.
+    check_task(
+        PhysicsOrder::Fast,
+        TaskKind::Can,
+        "parity/can.hdf5",
+        3e-7,
+        &[task, parked],
+        &bounds,
+        |demo, p| {
+            let (pre, all) = (max_of(&p[..22]), max_of(p));
+            let (pre_bound, all_bound) = match demo {
+                "demo_0" | "demo_1" => (6e-5, 3.5),
+                "demo_2" => (1e-13, 1.7e-2),
+                "demo_3" => (1e-13, 3e-3),
+                _ => (1e-13, 7.2e-5),
+            };
+            assert!(
+                pre < pre_bound && all < all_bound,
+                "{demo}: parked objects {pre:.3e} / {all:.3e}"
+            );
+        },
+    );
+}
+
+#[test]
+fn square_parity_traces() {
+    // state = [time, qpos 23, qvel 21]: robot 0..9, SquareNut 9..16 (qvel 9..15), RoundNut
+    // 16..23 (qvel 15..21).
+    let mut task = state_indices(23, 0..9, 0..9);
+    task.extend(state_indices(23, 9..16, 9..15));
+    let parked = state_indices(23, 16..23, 15..21);
+    // Measured (task state before onset / whole episode; obs before onset / whole episode):
+    //   demo_0 noisy, random:    2.0e-5;           2.0e-5 (robot0_joint_vel)
+    //   demo_1 noisy, steer:     3.1e-7 / 1.2e-1;  3.1e-7 / 4.7e-3 (robot0_gripper_qvel)
+    //   demo_2 reset_to, steer:  1.2e-8 / 2.2e-4;  1.8e-7 / 1.5e-5 (SquareNut_to_robot0_eef_quat)
+    //   demo_3 reset_to, random: 2.8e-6;           2.8e-6 (robot0_joint_vel)
+    //   demo_4 reset_to, probe (nut dropped over peg1, success from step 3): 4.1e-15; 6.0e-8
+    // obs0 ≤ 1.2e-7. demo_1/demo_2: a finger touches the nut at step 35 and the contact amplifies
+    // the differences (the nut's state reaches 0.12 in demo_1).
+    let bounds = [
+        smooth("demo_0", 4e-5, 4e-5),
+        // Post-onset maximum re-measured (0.548, was 0.12) with the bit-exact quat2mat, as for Can.
+        Bounds {
+            demo: "demo_1",
+            onset: Some(35),
+            pre_state: 6e-7,
+            pre_obs: 6e-7,
+            state: 1.1,
+            obs: 1e-2,
+        },
+        Bounds {
+            demo: "demo_2",
+            onset: Some(35),
+            pre_state: 2.5e-8,
+            pre_obs: 4e-7,
+            state: 4.5e-4,
+            obs: 3e-5,
+        },
+        smooth("demo_3", 6e-6, 6e-6),
+        smooth("demo_4", 1e-13, 1.2e-7),
+    ];
+    // The RoundNut, parked at (10, 10, 10), falls freely (replayed to rounding: measured 0) until
+    // it hits the floor at step 48; from then on it diverges (measured 2.3e-5, 1.0e-4, 9.6e-5,
+    // 2.0e-5; demo_4 is too short to reach the floor).
+    check_task(
+        PhysicsOrder::Fast,
+        TaskKind::Square,
+        "parity/square.hdf5",
+        3e-7,
+        &[task, parked],
+        &bounds,
+        |demo, p| {
+            let (pre, all) = (max_of(&p[..p.len().min(47)]), max_of(p));
+            let all_bound = match demo {
+                "demo_0" => 5e-5,
+                "demo_1" | "demo_2" => 2e-4,
+                // Re-measured 3.9e-4 (was 2.0e-5) after the bit-exact quat2mat change: the floor
+                // impact amplifies whatever difference arrives, in either direction.
+                "demo_3" => 8e-4,
+                _ => 1e-13,
+            };
+            assert!(pre < 1e-13 && all < all_bound, "{demo}: RoundNut {pre:.3e} / {all:.3e}");
+        },
+    );
+}
+
+#[test]
+fn tool_hang_parity_traces() {
+    // state = [time, qpos 30, qvel 27]: robot, stand, frame, tool.
+    let task = state_indices(30, 0..30, 0..27);
+    // Measured (task state before onset / whole episode; obs before onset / whole episode):
+    //   demo_0 noisy, random:    9.2e-6;           9.2e-6 (robot0_joint_vel)
+    //   demo_1 noisy, steer:     2.2e-7 / 4.8e-1;  2.4e-7 / 8.3e-3 (robot0_gripper_qvel)
+    //   demo_2 reset_to, steer:  1.9e-8 / 4.0e-4;  3.0e-7 / 7.6e-6 (tool_quat)
+    //   demo_3 reset_to, random: 2.6e-7;           3.3e-7 (frame_to_robot0_eef_quat)
+    //   demo_4 reset_to, probe (frame in the stand, tool hung on the hook; frame_is_assembled,
+    //          tool_on_frame and success all replayed): 1.4e-6; 2.7e-7
+    // obs0 ≤ 1.8e-7: the six float32 quaternions come from robosuite's float32 eigh (mat2quat),
+    // reproduced to its rounding. demo_1/demo_2: the fingers touch the wrench's grip at step
+    // 27/28, then push it over the table (hole rings hit the table at 36); through these contacts
+    // the wrench's state diverges to 0.48 (demo_1).
+    let bounds = [
+        smooth("demo_0", 2e-5, 2e-5),
+        Bounds {
+            demo: "demo_1",
+            onset: Some(27),
+            pre_state: 5e-7,
+            pre_obs: 5e-7,
+            state: 1.0,
+            obs: 1.7e-2,
+        },
+        // Post-onset maxima re-measured (1.04 / 2.46e-2, were 4.0e-4 / 7.6e-6) with the bit-exact
+        // quat2mat: the wrench now tips the other way after the push. Before the onset the error
+        // fell to 8.2e-15 (was 1.9e-8). In robosuite's own physics order the same episode stays at
+        // 1.4e-13 until step 37 (`tool_hang_robosuite_order_replays_to_rounding`).
+        Bounds {
+            demo: "demo_2",
+            onset: Some(28),
+            pre_state: 4e-8,
+            pre_obs: 6e-7,
+            state: 2.1,
+            obs: 5e-2,
+        },
+        smooth("demo_3", 5e-7, 7e-7),
+        smooth("demo_4", 3e-6, 6e-7),
+    ];
+    check_task(
+        PhysicsOrder::Fast,
+        TaskKind::ToolHang,
+        "parity/tool_hang.hdf5",
+        4e-7,
+        &[task],
+        &bounds,
+        |_, _| {},
+    );
+}
+
+#[test]
+fn new_tasks_observation_keys_follow_robosuite() {
+    for (t, file) in [
+        (TaskKind::Can, "parity/can.hdf5"),
+        (TaskKind::Square, "parity/square.hdf5"),
+        (TaskKind::ToolHang, "parity/tool_hang.hdf5"),
+    ] {
+        let f = DemoFile::open(fixture(file)).unwrap();
+        let recorded: Vec<String> = serde_json::from_str(
+            &f.attr_string("data/demo_0/obs", "keys_in_robosuite_order").unwrap(),
+        )
+        .unwrap();
+        let env = RobosuiteEnv::new(EnvConfig::new(t)).unwrap();
+        let ours: Vec<String> = env.observe().keys().map(String::from).collect();
+        assert_eq!(ours, recorded, "{t}");
+    }
+}
+
+/// In robosuite's own physics order (forward, controller forward, mj_step per substep) the
+/// robomimic-style `reset_to` episodes replay robosuite to float rounding: the solver warm-start
+/// history then matches too (in the default fast order they agree to ~1e-7 instead). Measured
+/// (robot + objects in play, max over the steps given): Lift 6.3e-12 / 8.0e-13 / 2.1e-15 over
+/// whole episodes; Can 8.1e-14 until the first grasp (step 36), 4.5e-14 until the parked objects
+/// collide (step 22; they reach the robot through the shared constraint solve), 9.2e-14;
+/// Square 2.1e-11 / 3.1e-13 / 4.0e-15 over whole episodes; ToolHang 1.4e-13 until the first
+/// grasp, 7.5e-13 / 2.0e-14 over whole episodes.
+fn robosuite_order_replays_to_rounding(
+    task: TaskKind,
+    idx: Vec<usize>,
+    cases: &[(&str, usize, f64)],
+) {
+    let file = format!("parity/{}.hdf5", task.name());
+    let runs = replay_state_groups(task, &file, &[idx], PhysicsOrder::Robosuite);
+    for &(demo, until, bound) in cases {
+        let (_, errs, _) = runs.iter().find(|r| r.0 == demo).unwrap();
+        let e = max_of(&errs[..until.min(errs.len())].iter().map(|e| e[0]).collect::<Vec<_>>());
+        eprintln!("{task} {demo} robosuite order: {e:.3e} over {until} steps");
+        assert!(e < bound, "{task} {demo}: {e:.3e} over {until} steps");
+    }
+}
+
+#[test]
+fn lift_robosuite_order_replays_to_rounding() {
+    robosuite_order_replays_to_rounding(
+        TaskKind::Lift,
+        state_indices(16, 0..16, 0..15),
+        &[("demo_2", 80, 1.3e-11), ("demo_3", 80, 1.6e-12), ("demo_4", 30, 1e-13)],
+    );
+}
+
+#[test]
+fn can_robosuite_order_replays_to_rounding() {
+    // Robot and Can; the parked Milk/Bread/Cereal are bounded in can_parity_traces.
+    let mut idx = state_indices(37, 0..9, 0..9);
+    idx.extend(state_indices(37, 30..37, 27..33));
+    robosuite_order_replays_to_rounding(
+        TaskKind::Can,
+        idx,
+        &[("demo_2", 36, 2e-13), ("demo_3", 22, 1e-13), ("demo_4", 30, 2e-13)],
+    );
+}
+
+#[test]
+fn square_robosuite_order_replays_to_rounding() {
+    // Robot and SquareNut; the parked RoundNut is bounded in square_parity_traces.
+    let mut idx = state_indices(23, 0..9, 0..9);
+    idx.extend(state_indices(23, 9..16, 9..15));
+    robosuite_order_replays_to_rounding(
+        TaskKind::Square,
+        idx,
+        &[("demo_2", 80, 4.2e-11), ("demo_3", 80, 6.2e-13), ("demo_4", 30, 1e-13)],
+    );
+}
+
+#[test]
+fn tool_hang_robosuite_order_replays_to_rounding() {
+    robosuite_order_replays_to_rounding(
+        TaskKind::ToolHang,
+        state_indices(30, 0..30, 0..27),
+        &[("demo_2", 36, 3e-13), ("demo_3", 60, 1.5e-12), ("demo_4", 40, 1e-13)],
+    );
 }

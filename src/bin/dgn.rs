@@ -116,14 +116,15 @@ fn bench_env(task: TaskKind, steps: usize, reps: usize, json: bool) -> CliResult
         return Ok(());
     }
     println!(
-        "{task}: {:.1} env steps/s (median of {reps}; min {:.1}, max {:.1}); env step {:.0} µs; raw mj_step {:.1} µs; env step / (25 × mj_step) = {:.3}; {:.1} contacts",
+        "{task}: {:.1} env steps/s (median of {reps}; min {:.1}, max {:.1}); env step {:.0} µs; raw mj_step {:.1} µs; env step / (25 × mj_step) = {:.3}; {:.1} contacts; reset {:.2} ms",
         median.env_steps_per_s,
         runs[0].env_steps_per_s,
         runs[runs.len() - 1].env_steps_per_s,
         median.env_step_us,
         median.mj_step_us,
         median.overhead_ratio,
-        median.mean_contacts
+        median.mean_contacts,
+        median.reset_ms
     );
     Ok(())
 }

@@ -319,6 +319,13 @@ impl Data {
             .any(|&w| self.warning_count(w) > 0)
     }
 
+    /// True once the contact or constraint buffers overflowed (`nconmax`/`njmax` too small):
+    /// MuJoCo then silently drops contacts, so the result is no longer the full physics.
+    pub fn capacity_exceeded(&self) -> bool {
+        self.warning_count(Warning::ContactFull) > 0
+            || self.warning_count(Warning::ConstraintFull) > 0
+    }
+
     /// Number of active contacts.
     pub fn ncon(&self) -> usize {
         self.raw().ncon as usize

@@ -11,7 +11,7 @@ pub mod xml;
 pub use data::{Contact, Data, Warning};
 pub use error::{SimError, SimResult};
 pub use handlers::take_warnings;
-pub use model::{Model, ObjKind};
+pub use model::{Model, ModelEditor, ObjKind};
 
 /// The MuJoCo version the safe layer runs on, after checking header and library agree.
 pub fn mujoco_version() -> SimResult<i32> {

@@ -267,6 +267,112 @@ impl Model {
     pub fn qpos0(&self) -> &[f64] {
         self.arr(self.raw().qpos0, self.nq())
     }
+    /// Diagonal inertia of body `b` in its inertial frame.
+    pub fn body_inertia(&self, b: usize) -> [f64; 3] {
+        let s = self.arr(self.raw().body_inertia, 3 * self.nbody());
+        [s[3 * b], s[3 * b + 1], s[3 * b + 2]]
+    }
+    /// Mass of the subtree rooted at body `b` (set by the compiler / `mj_setConst`).
+    pub fn body_subtreemass(&self, b: usize) -> f64 {
+        self.arr(self.raw().body_subtreemass, self.nbody())[b]
+    }
+    /// Mean inverse inertia of body `b` at qpos0 (translation, rotation); scales constraints.
+    pub fn body_invweight0(&self, b: usize) -> [f64; 2] {
+        let s = self.arr(self.raw().body_invweight0, 2 * self.nbody());
+        [s[2 * b], s[2 * b + 1]]
+    }
+    /// Diagonal inverse inertia of every dof at qpos0.
+    pub fn dof_invweight0(&self) -> &[f64] {
+        self.arr(self.raw().dof_invweight0, self.nv())
+    }
+    /// Bounding-sphere radius of geom `g`.
+    pub fn geom_rbound(&self, g: usize) -> f64 {
+        self.arr(self.raw().geom_rbound, self.ngeom())[g]
+    }
+    /// The model's mean body inertia statistic (solver scaling).
+    pub fn stat_meaninertia(&self) -> f64 {
+        self.raw().stat.meaninertia
+    }
+
+    /// A private copy of this model with some physical parameters changed, then
+    /// `mj_setConst` to recompute what the compiler derives from them (subtree masses, inverse
+    /// weights, statistics). This is how a task re-sizes an object per episode without
+    /// recompiling its XML.
+    pub fn edited(
+        &self,
+        f: impl FnOnce(&mut ModelEditor<'_>) -> SimResult<()>,
+    ) -> SimResult<Model> {
+        // SAFETY: mj_copyModel allocates a deep copy (NULL on failure).
+        let copy =
+            handlers::guard(|| unsafe { sys::mj_copyModel(std::ptr::null_mut(), self.ffi()) })
+                .ok()
+                .and_then(NonNull::new)
+                .ok_or_else(|| SimError::Alloc { model: self.origin.clone() })?;
+        let mut model = Model { ptr: copy, origin: self.origin.clone() };
+        f(&mut ModelEditor { model: &mut model })?;
+        // SAFETY: a scratch mjData for the copy; mj_setConst only reads/writes the pair.
+        let m = model.ptr.as_ptr();
+        let result = handlers::guard(|| unsafe {
+            let d = sys::mj_makeData(m);
+            if d.is_null() {
+                return false;
+            }
+            sys::mj_setConst(m, d);
+            sys::mj_deleteData(d);
+            true
+        });
+        match result {
+            Ok(true) => Ok(model),
+            Ok(false) => Err(SimError::Alloc { model: model.origin.clone() }),
+            Err(message) => Err(SimError::Fatal { call: "mj_setConst", message }),
+        }
+    }
+}
+
+/// Mutable access to a not-yet-shared model copy, for [`Model::edited`].
+pub struct ModelEditor<'a> {
+    model: &'a mut Model,
+}
+
+impl ModelEditor<'_> {
+    fn slot<'s>(
+        &'s mut self,
+        ptr: *mut f64,
+        len: usize,
+        i: usize,
+        width: usize,
+        what: &'static str,
+    ) -> SimResult<&'s mut [f64]> {
+        if i >= len {
+            return Err(SimError::Length { what, expected: len, got: i });
+        }
+        // SAFETY: MuJoCo array of len*width doubles owned by our private copy.
+        Ok(unsafe { std::slice::from_raw_parts_mut(ptr.add(i * width), width) })
+    }
+
+    pub fn model(&self) -> &Model {
+        self.model
+    }
+    pub fn set_geom_size(&mut self, g: usize, size: [f64; 3]) -> SimResult<()> {
+        let (p, n) = (self.model.raw().geom_size, self.model.ngeom());
+        self.slot(p, n, g, 3, "geom index")?.copy_from_slice(&size);
+        Ok(())
+    }
+    pub fn set_geom_rbound(&mut self, g: usize, r: f64) -> SimResult<()> {
+        let (p, n) = (self.model.raw().geom_rbound, self.model.ngeom());
+        self.slot(p, n, g, 1, "geom index")?[0] = r;
+        Ok(())
+    }
+    pub fn set_body_mass(&mut self, b: usize, mass: f64) -> SimResult<()> {
+        let (p, n) = (self.model.raw().body_mass, self.model.nbody());
+        self.slot(p, n, b, 1, "body index")?[0] = mass;
+        Ok(())
+    }
+    pub fn set_body_inertia(&mut self, b: usize, inertia: [f64; 3]) -> SimResult<()> {
+        let (p, n) = (self.model.raw().body_inertia, self.model.nbody());
+        self.slot(p, n, b, 3, "body index")?.copy_from_slice(&inertia);
+        Ok(())
+    }
 }
 
 const VFS_NAME: &str = "__dgn_inline_model__.xml";

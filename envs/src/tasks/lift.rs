@@ -1,6 +1,7 @@
 //! Lift (environments/manipulation/lift.py): pick the cube up off the table.
 
 use rand::rngs::StdRng;
+use rand::RngExt;
 
 use super::{set_free_joint, Task, TaskKind};
 use crate::math;
@@ -72,8 +73,39 @@ impl Task for Lift {
         ["cube_pos", "cube_quat", "gripper_to_cube_pos"].map(String::from).to_vec()
     }
 
+    fn resample_model(&self, base: &Model, rng: &mut StdRng) -> Option<SimResult<Model>> {
+        let [lo, hi] = CUBE_HALF_SIZE_RANGE;
+        let h: [f64; 3] = std::array::from_fn(|_| rng.random_range(lo..hi));
+        Some(resize_cube(base, h))
+    }
+
     /// Cube lifted 4 cm above the table (lift.py:417-428).
     fn success(&self, data: &Data, _robot: &Panda) -> bool {
         data.body_xpos(self.cube_body)[2] > TABLE_Z + 0.04
     }
+}
+
+/// robosuite draws the cube's half-size per axis from U[0.020, 0.022] each time it rebuilds the
+/// model, i.e. at every hard reset (lift.py:297-303, mjcf_utils.get_size).
+pub const CUBE_HALF_SIZE_RANGE: [f64; 2] = [0.020, 0.022];
+/// BoxObject's default density (kg/m³).
+const CUBE_DENSITY: f64 = 1000.0;
+
+/// A copy of a Lift model whose cube has half-size `h`, with what the compiler derives from the
+/// size (mass, inertia, bounding radius, then `mj_setConst`) recomputed, so it equals compiling
+/// the XML with that size.
+pub fn resize_cube(model: &Model, h: [f64; 3]) -> SimResult<Model> {
+    let g = model.geom_id("cube_g0")?;
+    let b = model.body_id("cube_main")?;
+    model.edited(|e| {
+        let mass = CUBE_DENSITY * 8.0 * h[0] * h[1] * h[2];
+        let (x2, y2, z2) = (h[0] * h[0], h[1] * h[1], h[2] * h[2]);
+        e.set_geom_size(g, h)?;
+        e.set_geom_rbound(g, (x2 + y2 + z2).sqrt())?;
+        e.set_body_mass(b, mass)?;
+        e.set_body_inertia(
+            b,
+            [mass / 3.0 * (y2 + z2), mass / 3.0 * (x2 + z2), mass / 3.0 * (x2 + y2)],
+        )
+    })
 }

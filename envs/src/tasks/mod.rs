@@ -6,9 +6,15 @@ use crate::obs::Obs;
 use crate::robot::{EefPose, Panda};
 use crate::sim::{Data, Model, SimResult};
 
-mod lift;
+mod can;
+pub mod lift;
+mod square;
+mod tool_hang;
 
+pub use can::Can;
 pub use lift::Lift;
+pub use square::Square;
+pub use tool_hang::ToolHang;
 
 /// Which task, with robosuite's and the paper's names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -68,13 +74,9 @@ impl TaskKind {
     pub fn bind(self, model: &Model) -> SimResult<Box<dyn Task>> {
         Ok(match self {
             TaskKind::Lift => Box::new(Lift::bind(model)?),
-            _ => {
-                return Err(crate::sim::SimError::UnknownName {
-                    model: model.origin().to_string(),
-                    kind: "task",
-                    name: self.name().to_string(),
-                })
-            }
+            TaskKind::Can => Box::new(Can::bind(model)?),
+            TaskKind::Square => Box::new(Square::bind(model)?),
+            TaskKind::ToolHang => Box::new(ToolHang::bind(model)?),
         })
     }
 }
@@ -96,6 +98,11 @@ pub trait Task: Send + std::fmt::Debug {
     fn object_keys(&self) -> Vec<String>;
     /// robosuite's `_check_success`.
     fn success(&self, data: &Data, robot: &Panda) -> bool;
+    /// A model for the next randomised episode, for tasks that re-randomise model parameters at
+    /// each hard reset (Lift's cube size). Drawn before the robot noise, as robosuite does.
+    fn resample_model(&self, _base: &Model, _rng: &mut StdRng) -> Option<SimResult<Model>> {
+        None
+    }
 }
 
 /// Writes a free joint's pose (position + wxyz quaternion) into qpos.
