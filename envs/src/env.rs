@@ -90,6 +90,13 @@ pub struct EnvConfig {
     /// contacts, ~350 constraint rows.
     pub nconmax: usize,
     pub njmax: usize,
+    /// Simulate the contacts of the objects robosuite parks at (10, 10, 10) (Can's unused
+    /// Milk/Bread/Cereal, Square's RoundNut), which then fall to the floor and collide there, as in
+    /// robosuite. Off: they do not collide with the world or each other and fall freely. They are
+    /// in no observation and far from the workspace, so the task is unchanged, but Square's
+    /// contacts drop from ~53 to ~20 per step and the env runs ~1.5× faster; their own qpos then
+    /// no longer matches robosuite's.
+    pub simulate_parked_objects: bool,
     /// Re-draw model parameters robosuite re-randomises at every hard reset (Lift's cube
     /// half-size ~U[0.020, 0.022]³). Off: keep the scene's values.
     pub randomize_model: bool,
@@ -111,6 +118,7 @@ impl EnvConfig {
             terminate_on_success: true,
             init_noise: 0.02,
             randomize_model: true,
+            simulate_parked_objects: true,
             nconmax: 500,
             njmax: 1000,
             osc: OscConfig::default(),
@@ -390,10 +398,32 @@ pub fn load_scene(cfg: &EnvConfig) -> SimResult<Model> {
     let xml = std::fs::read_to_string(&path)
         .map_err(|source| SimError::Io { path: path.clone(), source })?;
     let origin = path.display().to_string();
-    let xml = cap_sizes(&xml, &origin, cfg)
+    let mut xml = cap_sizes(&xml, &origin, cfg)
         .map_err(|message| SimError::Xml { origin: origin.clone(), message })?;
+    if !cfg.simulate_parked_objects {
+        xml = exclude_parked_contacts(&xml, cfg.task.parked_bodies()).ok_or_else(|| {
+            SimError::Xml { origin: origin.clone(), message: "no closing </mujoco> tag".into() }
+        })?;
+    }
     let dir = path.parent().expect("scene path has a directory");
     Model::from_xml_str(&xml, dir, &origin)
+}
+
+/// Adds `<contact><exclude>` pairs so the parked bodies touch neither the world nor each other.
+fn exclude_parked_contacts(xml: &str, parked: &[&str]) -> Option<String> {
+    if parked.is_empty() {
+        return Some(xml.to_string());
+    }
+    let mut pairs = String::from("  <contact>\n");
+    for (i, a) in parked.iter().enumerate() {
+        pairs += &format!("    <exclude body1=\"{a}\" body2=\"world\"/>\n");
+        for b in &parked[i + 1..] {
+            pairs += &format!("    <exclude body1=\"{a}\" body2=\"{b}\"/>\n");
+        }
+    }
+    pairs += "  </contact>\n";
+    let end = xml.rfind("</mujoco>")?;
+    Some(format!("{}{pairs}{}", &xml[..end], &xml[end..]))
 }
 
 /// Sets `<size nconmax njmax>` to the configured capacity.

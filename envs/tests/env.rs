@@ -148,3 +148,31 @@ fn vec_env_shares_one_model_and_matches_single_envs() {
     assert_eq!(v.envs()[1].state(), single.state());
     assert_ne!(v.envs()[0].state(), single.state());
 }
+
+#[test]
+fn parked_objects_can_be_taken_out_of_the_contact_solve() {
+    for task in [TaskKind::Can, TaskKind::Square] {
+        let run = |simulate: bool| {
+            let cfg = EnvConfig { simulate_parked_objects: simulate, ..EnvConfig::new(task) };
+            let mut env = RobosuiteEnv::new(cfg).unwrap();
+            env.reset(5).unwrap();
+            let mut contacts = 0;
+            // Dropped from 10 m through air (density 1.2, viscosity 2e-5), they land at step ~48.
+            for _ in 0..60 {
+                env.step(&[0.0, 0.0, -0.2, 0.0, 0.0, 0.0, -1.0]).unwrap();
+                contacts += env.data().ncon();
+            }
+            (contacts, env.data().qpos().to_vec(), env.model().clone())
+        };
+        let (with, q_with, model) = run(true);
+        let (without, q_without, _) = run(false);
+        assert!(without < with, "{task}: {without} vs {with} contacts");
+        // The parked bodies fall through the floor instead of resting on it.
+        let name = task.parked_bodies()[0].trim_end_matches("_main");
+        let z = model.jnt_qposadr(model.joint_id(&format!("{name}_joint0")).unwrap()) + 2;
+        assert!(q_with[z] > -0.5 && q_without[z] < q_with[z] - 1.0, "{task} {name}: z {} vs {}", q_without[z], q_with[z]);
+        // The robot does not notice (to the solver coupling through shared islands: ≤ 1e-6).
+        let robot_diff = (0..9).map(|i| (q_with[i] - q_without[i]).abs()).fold(0.0, f64::max);
+        assert!(robot_diff < 1e-6, "{task}: robot moved by {robot_diff:.3e}");
+    }
+}

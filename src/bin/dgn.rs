@@ -53,6 +53,10 @@ enum Bench {
         steps: usize,
         #[arg(long, default_value_t = 3)]
         reps: usize,
+        /// Take the objects robosuite parks at (10, 10, 10) out of the contact solve
+        /// (EnvConfig::simulate_parked_objects = false).
+        #[arg(long)]
+        skip_parked_contacts: bool,
         #[arg(long)]
         json: bool,
     },
@@ -68,8 +72,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model { file, steps } => model_info(&file, steps),
         Command::Replay { file, task, json } => replay(&file, task, json),
-        Command::Bench { what: Bench::Env { task, steps, reps, json } } => {
-            bench_env(task, steps, reps, json)
+        Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {
+            bench_env(task, steps, reps, !skip_parked_contacts, json)
         }
     };
     match result {
@@ -102,12 +106,12 @@ fn replay(file: &std::path::Path, task: Option<TaskKind>, json: bool) -> CliResu
     Ok(())
 }
 
-fn bench_env(task: TaskKind, steps: usize, reps: usize, json: bool) -> CliResult {
+fn bench_env(task: TaskKind, steps: usize, reps: usize, parked: bool, json: bool) -> CliResult {
     if steps == 0 || reps == 0 {
         return Err("--steps and --reps must be positive".into());
     }
     let mut runs: Vec<_> = (0..reps)
-        .map(|r| dgn_rs::bench::bench_env(task, steps, r as u64))
+        .map(|r| dgn_rs::bench::bench_env(task, steps, r as u64, parked))
         .collect::<Result<_, _>>()?;
     runs.sort_by(|a, b| a.env_steps_per_s.total_cmp(&b.env_steps_per_s));
     let median = runs[runs.len() / 2].clone();

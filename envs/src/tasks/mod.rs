@@ -65,6 +65,16 @@ impl TaskKind {
         }
     }
 
+    /// Bodies robosuite keeps in the scene but parks out of the way at (10, 10, 10): Can's unused
+    /// Milk, Bread and Cereal (pick_place.py:720-724) and Square's RoundNut (nut_assembly.py:612-616).
+    pub fn parked_bodies(self) -> &'static [&'static str] {
+        match self {
+            TaskKind::Can => &["Milk_main", "Bread_main", "Cereal_main"],
+            TaskKind::Square => &["RoundNut_main"],
+            TaskKind::Lift | TaskKind::ToolHang => &[],
+        }
+    }
+
     /// Scene file under `assets/`.
     pub fn scene(self) -> String {
         format!("scenes/{}.xml", self.name())
