@@ -25,9 +25,18 @@ pub struct EnvBench {
 /// Runs `steps` env steps with uniform random actions in one episode (as robosuite's benchmark,
 /// whose horizon is 1000, does), then the same number of 25-substep blocks of raw `mj_step` with
 /// the arm held by PD + bias torques. Resets are timed separately.
-pub fn bench_env(task: TaskKind, steps: usize, seed: u64) -> Result<EnvBench, String> {
-    let cfg =
-        EnvConfig { horizon: usize::MAX, terminate_on_success: false, ..EnvConfig::new(task) };
+pub fn bench_env(
+    task: TaskKind,
+    steps: usize,
+    seed: u64,
+    parked_contacts: bool,
+) -> Result<EnvBench, String> {
+    let cfg = EnvConfig {
+        horizon: usize::MAX,
+        terminate_on_success: false,
+        simulate_parked_objects: parked_contacts,
+        ..EnvConfig::new(task)
+    };
     let mut env = RobosuiteEnv::new(cfg).map_err(|e| e.to_string())?;
     let mut rng = StdRng::seed_from_u64(seed);
     let resets = 10;
