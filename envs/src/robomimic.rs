@@ -75,6 +75,15 @@ impl DemoFile {
             keyed.push((k, n));
         }
         keyed.sort();
+        if let Some(w) = keyed.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(self.err(
+                "data",
+                format!(
+                    "demo index {} is not monotone: both {} and {} claim it",
+                    w[0].0, w[0].1, w[1].1
+                ),
+            ));
+        }
         Ok(keyed.into_iter().map(|(_, n)| n).collect())
     }
 
@@ -129,4 +138,314 @@ impl DemoFile {
             .map_err(|e| self.err(&at, format!("not a string attribute: {e}")))?;
         String::from_utf8(raw).map_err(|_| self.err(&at, "attribute is not UTF-8 text"))
     }
+}
+
+/// One demonstration, as robomimic stores it under `data/demo_<k>`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Demo {
+    pub name: String,
+    /// `[time, qpos, qvel]` before each action (T rows).
+    pub states: Array2,
+    /// T × 7 in [-1, 1].
+    pub actions: Array2,
+    pub rewards: Vec<f64>,
+    pub dones: Vec<f64>,
+    /// Observation keys (T rows each), in the order to write them.
+    pub obs: Vec<(String, Array2)>,
+    /// Observations after each action (T rows each), same keys as `obs`.
+    pub next_obs: Vec<(String, Array2)>,
+    /// The MJCF the demo was recorded on (robosuite's `model_file`).
+    pub model_file: Option<String>,
+}
+
+impl Demo {
+    pub fn len(&self) -> usize {
+        self.actions.rows
+    }
+    pub fn is_empty(&self) -> bool {
+        self.actions.rows == 0
+    }
+    pub fn obs(&self, key: &str) -> Option<&Array2> {
+        self.obs.iter().find(|(k, _)| k == key).map(|(_, a)| a)
+    }
+}
+
+/// A whole robomimic file: `data@env_args`, the demos and the `mask/<filter>` lists.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoSet {
+    /// robomimic's `env_args` JSON (`{"env_name": ..., "type": 1, "env_kwargs": {...}}`).
+    pub env_args: Option<String>,
+    pub demos: Vec<Demo>,
+    pub masks: Vec<(String, Vec<String>)>,
+}
+
+impl DemoFile {
+    /// `mask/<filter>` lists of demo names.
+    pub fn masks(&self) -> Result<Vec<(String, Vec<String>)>, DemoFileError> {
+        if !self.has("mask") {
+            return Ok(Vec::new());
+        }
+        let mut out = Vec::new();
+        for m in self.members("mask")? {
+            let at = format!("mask/{m}");
+            let ds =
+                self.file.dataset(&at).map_err(|e| self.err(&at, format!("not a dataset: {e}")))?;
+            let names: Vec<String> = if let Ok(v) = ds.read_raw::<VarLenAscii>() {
+                v.iter().map(|s| s.as_str().to_string()).collect()
+            } else if let Ok(v) = ds.read_raw::<VarLenUnicode>() {
+                v.iter().map(|s| s.as_str().to_string()).collect()
+            } else {
+                read_fixed_strings(&ds).map_err(|e| self.err(&at, e))?
+            };
+            out.push((m, names));
+        }
+        Ok(out)
+    }
+
+    /// Reads one demo, checking its shapes against each other and the action range.
+    pub fn read_demo(&self, name: &str) -> Result<Demo, DemoFileError> {
+        let g = format!("data/{name}");
+        let actions = self.array(&format!("{g}/actions"))?;
+        let t = actions.rows;
+        if actions.cols != 7 {
+            return Err(self.err(
+                &format!("{g}/actions"),
+                format!("expected shape (T, 7), found ({t}, {})", actions.cols),
+            ));
+        }
+        if let Some((i, v)) =
+            actions.data.iter().enumerate().find(|(_, v)| !(-1.0..=1.0).contains(*v))
+        {
+            return Err(self.err(
+                &format!("{g}/actions"),
+                format!("action [{}, {}] = {v} is outside [-1, 1]", i / 7, i % 7),
+            ));
+        }
+        let rows = |path: &str, a: &Array2| -> Result<(), DemoFileError> {
+            if a.rows != t {
+                return Err(self.err(path, format!("has {} rows but actions has {t}", a.rows)));
+            }
+            Ok(())
+        };
+        let states = self.array(&format!("{g}/states"))?;
+        rows(&format!("{g}/states"), &states)?;
+        let vec1 = |key: &str| -> Result<Vec<f64>, DemoFileError> {
+            let path = format!("{g}/{key}");
+            if !self.has(&path) {
+                return Ok(vec![0.0; t]);
+            }
+            let a = self.array(&path)?;
+            if a.cols != 1 {
+                return Err(
+                    self.err(&path, format!("expected shape (T,), found ({}, {})", a.rows, a.cols))
+                );
+            }
+            rows(&path, &a)?;
+            Ok(a.data)
+        };
+        let rewards = vec1("rewards")?;
+        let dones = vec1("dones")?;
+        let read_obs = |group: &str| -> Result<Vec<(String, Array2)>, DemoFileError> {
+            let path = format!("{g}/{group}");
+            if !self.has(&path) {
+                return Ok(Vec::new());
+            }
+            let mut keys = self.members(&path)?;
+            keys.sort();
+            keys.into_iter()
+                .map(|k| {
+                    let p = format!("{path}/{k}");
+                    let a = self.array(&p)?;
+                    rows(&p, &a)?;
+                    Ok((k, a))
+                })
+                .collect()
+        };
+        let obs = read_obs("obs")?;
+        let next_obs = read_obs("next_obs")?;
+        let model_file =
+            if self.file.group(&g).map(|grp| grp.attr("model_file").is_ok()).unwrap_or(false) {
+                Some(self.attr_string(&g, "model_file")?)
+            } else {
+                None
+            };
+        Ok(Demo {
+            name: name.to_string(),
+            states,
+            actions,
+            rewards,
+            dones,
+            obs,
+            next_obs,
+            model_file,
+        })
+    }
+
+    /// The demos to learn from: those of `filter` (a `mask/<filter>` name) or all, in index
+    /// order, the first `limit` of them (the official DGN code takes the first N).
+    pub fn read_set(
+        &self,
+        filter: Option<&str>,
+        limit: Option<usize>,
+    ) -> Result<DemoSet, DemoFileError> {
+        let mut names = self.demos()?;
+        let masks = self.masks()?;
+        for (m, list) in &masks {
+            if let Some(missing) = list.iter().find(|n| !names.contains(n)) {
+                return Err(self
+                    .err(&format!("mask/{m}"), format!("lists {missing}, which is not in data/")));
+            }
+        }
+        if let Some(f) = filter {
+            let list = masks.iter().find(|(m, _)| m == f).map(|(_, l)| l).ok_or_else(|| {
+                let have: Vec<&str> = masks.iter().map(|(m, _)| m.as_str()).collect();
+                self.err(&format!("mask/{f}"), format!("no such filter (the file has {have:?})"))
+            })?;
+            names.retain(|n| list.contains(n));
+        }
+        if let Some(n) = limit {
+            if n > names.len() {
+                return Err(self.err(
+                    "data",
+                    format!("asked for {n} demos but the selection has {}", names.len()),
+                ));
+            }
+            names.truncate(n);
+        }
+        let env_args = self.attr_string("data", "env_args").ok();
+        let demos = names.iter().map(|n| self.read_demo(n)).collect::<Result<_, _>>()?;
+        Ok(DemoSet { env_args, demos, masks })
+    }
+}
+
+/// Fixed-length byte strings (numpy `S` dtype, as robomimic writes masks), via HDF5's string
+/// conversion to a wider fixed type.
+fn read_fixed_strings(ds: &hdf5::Dataset) -> Result<Vec<String>, String> {
+    let v = ds
+        .read_raw::<hdf5::types::FixedAscii<256>>()
+        .map_err(|e| format!("not a list of strings: {e}"))?;
+    Ok(v.iter().map(|s| s.as_str().trim_end_matches('\0').to_string()).collect())
+}
+
+/// Writes `set` in robomimic's layout (what `dataset_states_to_obs.py` writes and its
+/// `SequenceDataset` reads), gzip-compressed when `compress`, atomically (temp file + rename).
+pub fn write_set(
+    path: impl AsRef<Path>,
+    set: &DemoSet,
+    compress: bool,
+) -> Result<(), DemoFileError> {
+    let path = path.as_ref();
+    let tmp = path.with_extension("hdf5.tmp");
+    let err = |at: &str, e: hdf5::Error| DemoFileError {
+        file: path.to_path_buf(),
+        path: at.to_string(),
+        message: e.to_string(),
+    };
+    {
+        let f = hdf5::File::create(&tmp).map_err(|e| err("/", e))?;
+        let data = f.create_group("data").map_err(|e| err("data", e))?;
+        let total: i64 = set.demos.iter().map(|d| d.len() as i64).sum();
+        write_attr_i64(&data, "total", total).map_err(|e| err("data@total", e))?;
+        if let Some(args) = &set.env_args {
+            write_attr_str(&data, "env_args", args).map_err(|e| err("data@env_args", e))?;
+        }
+        for d in &set.demos {
+            let g = format!("data/{}", d.name);
+            let grp = data.create_group(&d.name).map_err(|e| err(&g, e))?;
+            write_attr_i64(&grp, "num_samples", d.len() as i64).map_err(|e| err(&g, e))?;
+            if let Some(m) = &d.model_file {
+                write_attr_str(&grp, "model_file", m)
+                    .map_err(|e| err(&format!("{g}@model_file"), e))?;
+            }
+            let w = |parent: &hdf5::Group,
+                     name: &str,
+                     a: &Array2,
+                     shape_1d: bool|
+             -> Result<(), DemoFileError> {
+                write_array(parent, name, a, shape_1d, compress)
+                    .map_err(|e| err(&format!("{g}/{name}"), e))
+            };
+            w(&grp, "states", &d.states, false)?;
+            w(&grp, "actions", &d.actions, false)?;
+            w(
+                &grp,
+                "rewards",
+                &Array2 { rows: d.rewards.len(), cols: 1, data: d.rewards.clone() },
+                true,
+            )?;
+            w(
+                &grp,
+                "dones",
+                &Array2 { rows: d.dones.len(), cols: 1, data: d.dones.clone() },
+                true,
+            )?;
+            for (group, entries) in [("obs", &d.obs), ("next_obs", &d.next_obs)] {
+                if entries.is_empty() {
+                    continue;
+                }
+                let og = grp.create_group(group).map_err(|e| err(&format!("{g}/{group}"), e))?;
+                for (k, a) in entries.iter() {
+                    write_array(&og, k, a, false, compress)
+                        .map_err(|e| err(&format!("{g}/{group}/{k}"), e))?;
+                }
+            }
+        }
+        if !set.masks.is_empty() {
+            let mg = f.create_group("mask").map_err(|e| err("mask", e))?;
+            for (m, names) in &set.masks {
+                let v: Vec<hdf5::types::FixedAscii<64>> = names
+                    .iter()
+                    .map(|n| hdf5::types::FixedAscii::from_ascii(n.as_bytes()))
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| DemoFileError {
+                        file: path.to_path_buf(),
+                        path: format!("mask/{m}"),
+                        message: e.to_string(),
+                    })?;
+                let ds = mg
+                    .new_dataset::<hdf5::types::FixedAscii<64>>()
+                    .shape([v.len()])
+                    .create(m.as_str())
+                    .map_err(|e| err(&format!("mask/{m}"), e))?;
+                ds.write_raw(&v).map_err(|e| err(&format!("mask/{m}"), e))?;
+            }
+        }
+    }
+    std::fs::rename(&tmp, path).map_err(|e| DemoFileError {
+        file: path.to_path_buf(),
+        path: "/".into(),
+        message: format!("cannot move {} into place: {e}", tmp.display()),
+    })
+}
+
+fn write_attr_i64(loc: &hdf5::Group, name: &str, v: i64) -> hdf5::Result<()> {
+    loc.new_attr::<i64>().create(name)?.write_scalar(&v)
+}
+
+fn write_attr_str(loc: &hdf5::Group, name: &str, v: &str) -> hdf5::Result<()> {
+    let s: VarLenUnicode = v
+        .parse()
+        .map_err(|e: hdf5::types::StringError| hdf5::Error::from(e.to_string().as_str()))?;
+    loc.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&s)
+}
+
+fn write_array(
+    parent: &hdf5::Group,
+    name: &str,
+    a: &Array2,
+    shape_1d: bool,
+    compress: bool,
+) -> hdf5::Result<()> {
+    let b = parent.new_dataset::<f64>();
+    let ds = match (shape_1d, compress) {
+        (true, true) => b.shape([a.rows]).deflate(4).chunk([a.rows.max(1)]).create(name)?,
+        (true, false) => b.shape([a.rows]).create(name)?,
+        (false, true) => b
+            .shape([a.rows, a.cols])
+            .deflate(4)
+            .chunk([a.rows.max(1), a.cols.max(1)])
+            .create(name)?,
+        (false, false) => b.shape([a.rows, a.cols]).create(name)?,
+    };
+    ds.write_raw(&a.data)
 }

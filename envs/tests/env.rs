@@ -170,7 +170,12 @@ fn parked_objects_can_be_taken_out_of_the_contact_solve() {
         // The parked bodies fall through the floor instead of resting on it.
         let name = task.parked_bodies()[0].trim_end_matches("_main");
         let z = model.jnt_qposadr(model.joint_id(&format!("{name}_joint0")).unwrap()) + 2;
-        assert!(q_with[z] > -0.5 && q_without[z] < q_with[z] - 1.0, "{task} {name}: z {} vs {}", q_without[z], q_with[z]);
+        assert!(
+            q_with[z] > -0.5 && q_without[z] < q_with[z] - 1.0,
+            "{task} {name}: z {} vs {}",
+            q_without[z],
+            q_with[z]
+        );
         // The robot does not notice (to the solver coupling through shared islands: ≤ 1e-6).
         let robot_diff = (0..9).map(|i| (q_with[i] - q_without[i]).abs()).fold(0.0, f64::max);
         assert!(robot_diff < 1e-6, "{task}: robot moved by {robot_diff:.3e}");
