@@ -111,6 +111,43 @@ impl Default for EnvConfig {
 }
 
 impl EnvConfig {
+    /// robomimic's `data@env_args` for this config: what `robosuite.make` would need to build
+    /// the same environment (robomimic's `EnvRobosuite` passes `env_kwargs` straight to it).
+    pub fn robomimic_env_args(&self) -> String {
+        let o = &self.osc;
+        let pos = [o.max_dpos; 3];
+        let rot = [o.max_drot; 3];
+        let out_max: Vec<f64> = pos.iter().chain(&rot).copied().collect();
+        let out_min: Vec<f64> = out_max.iter().map(|x| -x).collect();
+        serde_json::json!({
+            "env_name": self.task.env_name(),
+            "type": 1,
+            "env_kwargs": {
+                "robots": ["Panda"],
+                "has_renderer": false,
+                "has_offscreen_renderer": false,
+                "use_camera_obs": false,
+                "reward_shaping": false,
+                "control_freq": 20,
+                "controller_configs": {
+                    "type": "OSC_POSE", "input_max": 1, "input_min": -1,
+                    "output_max": out_max, "output_min": out_min,
+                    "kp": o.kp[0], "damping_ratio": o.damping_ratio, "impedance_mode": "fixed",
+                    "kp_limits": [0, 300], "damping_ratio_limits": [0, 10],
+                    "position_limits": null, "orientation_limits": null,
+                    "uncouple_pos_ori": true, "control_delta": true, "interpolation": null,
+                    "ramp_ratio": 0.2
+                },
+                "horizon": self.horizon,
+                "ignore_done": !self.terminate_on_success,
+                "hard_reset": true,
+                "use_object_obs": true,
+                "initialization_noise": {"type": "gaussian", "magnitude": self.init_noise}
+            }
+        })
+        .to_string()
+    }
+
     pub fn new(task: TaskKind) -> EnvConfig {
         EnvConfig {
             task,
@@ -152,6 +189,8 @@ pub struct RobosuiteEnv {
     robot: Panda,
     rng: StdRng,
     clock: ObsClock,
+    /// Simulation scratch space for [`observe_fresh`](Self::observe_fresh) and state queries.
+    scratch: Option<Data>,
     t: usize,
     done: bool,
 }
@@ -182,6 +221,7 @@ impl RobosuiteEnv {
             robot,
             rng,
             clock,
+            scratch: None,
             t: 0,
             done: true,
         };
@@ -347,19 +387,66 @@ impl RobosuiteEnv {
 
     /// Observations with kinematics recomputed for the current state, as robomimic's
     /// `get_observation` after `reset_to` gives them (what `dataset_states_to_obs.py` stores).
+    /// They are computed on a scratch copy of the state, so recording them leaves the episode
+    /// bit-for-bit as it would have been (a forward pass on the live data would not: it rewrites
+    /// solver state the next step reads).
     pub fn observe_fresh(&mut self) -> SimResult<Obs> {
-        self.data.forward()?;
-        Ok(self.observe())
+        let scratch = match self.scratch.take() {
+            Some(d) if Arc::ptr_eq(d.model(), &self.model) => d,
+            _ => Data::new(self.model.clone())?,
+        };
+        let mut scratch = scratch;
+        scratch.set_state(&self.data.state())?;
+        scratch.forward()?;
+        let obs = self.observe_data(&scratch);
+        self.scratch = Some(scratch);
+        Ok(obs)
     }
 
-    /// Task success of an arbitrary flattened state; the env's own state is restored after.
+    /// The current episode's model as a robosuite-style `model_file`: our scene XML (with this
+    /// episode's randomised parameters) whose asset paths read `/robosuite/models/assets/<rel>`,
+    /// which robosuite's `edit_model_xml` and our own loader both remap onto their asset trees.
+    pub fn model_file(&self) -> SimResult<String> {
+        let path = assets_dir().join(self.cfg.task.scene());
+        let xml = std::fs::read_to_string(&path)
+            .map_err(|source| SimError::Io { path: path.clone(), source })?;
+        let origin = path.display().to_string();
+        let cube = if self.cfg.task == TaskKind::Lift {
+            let g = self.model.geom_id("cube_g0")?;
+            Some(self.model.geom_size(g))
+        } else {
+            None
+        };
+        crate::sim::xml::rewrite(&xml, &origin, |el| {
+            if el.name == "compiler" {
+                el.remove("meshdir");
+            }
+            if el.name == "mesh" {
+                if let Some(f) = el.get("file") {
+                    let portable = format!("/robosuite/models/assets/{f}");
+                    el.set("file", portable);
+                }
+            }
+            if let (Some(h), true) = (cube, el.name == "geom" && el.get("name") == Some("cube_g0"))
+            {
+                el.set("size", format!("{:?} {:?} {:?}", h[0], h[1], h[2]));
+            }
+            Ok(crate::sim::xml::Action::Keep)
+        })
+        .map_err(|message| SimError::Xml { origin, message })
+    }
+
+    /// Task success of an arbitrary flattened state, evaluated on scratch data (the episode is
+    /// not touched).
     pub fn success_of_state(&mut self, state: &[f64]) -> SimResult<bool> {
-        let saved = self.data.state();
-        self.data.set_state(state)?;
-        self.data.forward()?;
-        let ok = self.success();
-        self.data.set_state(&saved)?;
-        self.data.forward()?;
+        let mut scratch = match self.scratch.take() {
+            Some(d) if Arc::ptr_eq(d.model(), &self.model) => d,
+            _ => Data::new(self.model.clone())?,
+        };
+        scratch.set_state(state)?;
+        scratch.forward()?;
+        let ok = self.task.success(&scratch, &self.robot);
+        self.scratch = Some(scratch);
         Ok(ok)
     }
 
@@ -370,13 +457,17 @@ impl RobosuiteEnv {
 
     /// All robosuite observation keys, in robosuite 1.4.1's order.
     pub fn observe(&self) -> Obs {
+        self.observe_data(&self.data)
+    }
+
+    fn observe_data(&self, data: &Data) -> Obs {
         let mut obs = Obs::default();
-        let proprio = self.robot.proprio(&self.data);
+        let proprio = self.robot.proprio(data);
         for (k, v) in &proprio {
             obs.push(*k, v.clone());
         }
-        let eef = self.robot.eef(&self.data);
-        self.task.object_obs(&self.data, &eef, &mut obs);
+        let eef = self.robot.eef(data);
+        self.task.object_obs(data, &eef, &mut obs);
         let proprio_state: Vec<f64> = proprio.iter().flat_map(|(_, v)| v.iter().copied()).collect();
         let object_keys = self.task.object_keys();
         let keys: Vec<&str> = object_keys.iter().map(String::as_str).collect();

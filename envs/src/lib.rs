@@ -9,6 +9,7 @@ pub mod math;
 pub mod obs;
 pub mod osc;
 pub mod placement;
+pub mod record;
 pub mod robomimic;
 pub mod robot;
 pub mod sim;

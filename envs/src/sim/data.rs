@@ -195,6 +195,10 @@ impl Data {
         /// Gravity, Coriolis and centrifugal forces (nv), valid after `forward`/`step1`.
         qfrc_bias, qfrc_bias_mut, qfrc_bias, Model::nv);
     view!(
+        /// The constraint solver's warm start (nv): the previous accelerations, which every
+        /// forward pass both reads and overwrites.
+        qacc_warmstart, qacc_warmstart_mut, qacc_warmstart, Model::nv);
+    view!(
         /// Applied generalised forces (nv).
         qfrc_applied, qfrc_applied_mut, qfrc_applied, Model::nv);
 

@@ -1,0 +1,76 @@
+//! Recording demonstrations in robomimic's format from any policy acting on a [`RobosuiteEnv`].
+
+use crate::obs::Obs;
+use crate::robomimic::{Array2, Demo};
+use crate::sim::SimResult;
+use crate::RobosuiteEnv;
+
+/// How episodes are cut into demos.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordConfig {
+    /// Env steps kept after the first success (human demos end a little after it).
+    pub steps_after_success: usize,
+    /// Give up on an episode after this many env steps.
+    pub max_steps: usize,
+}
+
+/// Rolls out `policy` from `env.reset(seed)` and returns the episode as a robomimic demo if it
+/// succeeded, else `None`. Observations are stored as robomimic's `dataset_states_to_obs.py`
+/// stores them: recomputed from each state (fresh kinematics); the episode itself is unchanged
+/// by the recording. `dones` follows its `done_mode=2`: 1 on success and at the last step.
+pub fn record_episode(
+    env: &mut RobosuiteEnv,
+    seed: u64,
+    name: &str,
+    cfg: RecordConfig,
+    policy: &mut dyn FnMut(&RobosuiteEnv) -> [f64; 7],
+) -> SimResult<Option<Demo>> {
+    env.reset(seed)?;
+    let model_file = env.model_file()?;
+    let (mut states, mut actions, mut rewards, mut dones) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut obs: Vec<Obs> = vec![env.observe_fresh()?];
+    let mut success_at = None;
+    let mut t = 0;
+    loop {
+        let a = policy(env).map(|x| x.clamp(-1.0, 1.0));
+        states.push(env.state());
+        let out = env.step(&a)?;
+        actions.push(a);
+        obs.push(env.observe_fresh()?);
+        rewards.push(out.reward);
+        dones.push(out.success as u8 as f64);
+        t += 1;
+        if out.success && success_at.is_none() {
+            success_at = Some(t);
+        }
+        let finished = success_at.is_some_and(|s| t >= s + cfg.steps_after_success);
+        if out.unstable || finished || t >= cfg.max_steps || (out.done && !out.success) {
+            break;
+        }
+    }
+    if success_at.is_none() {
+        return Ok(None);
+    }
+    *dones.last_mut().expect("at least one step") = 1.0;
+    let keys: Vec<String> = obs[0].keys().map(String::from).collect();
+    let table = |rows: &[Obs], key: &str| -> Array2 {
+        let cols = rows[0].get(key).map_or(0, <[f64]>::len);
+        Array2 {
+            rows: rows.len(),
+            cols,
+            data: rows.iter().flat_map(|o| o.get(key).unwrap_or(&[]).to_vec()).collect(),
+        }
+    };
+    let (before, after) = (&obs[..t], &obs[1..]);
+    Ok(Some(Demo {
+        name: name.to_string(),
+        states: Array2 { rows: t, cols: states[0].len(), data: states.concat() },
+        actions: Array2 { rows: t, cols: 7, data: actions.concat() },
+        rewards,
+        dones,
+        obs: keys.iter().map(|k| (k.clone(), table(before, k))).collect(),
+        next_obs: keys.iter().map(|k| (k.clone(), table(after, k))).collect(),
+        model_file: Some(model_file),
+    }))
+}
