@@ -1,4 +1,5 @@
 //! The root package: the `dgn` command line's subcommands, over `envs` and `dgn-core`.
 
 pub mod bench;
+pub mod inspect;
 pub mod replay;

@@ -131,3 +131,21 @@ fn bench_env_reports_ratios() {
     // An env step is 25 mj_steps plus the controller: more than the physics alone.
     assert!(ratio > 0.5 && ratio.is_finite(), "{ratio}");
 }
+
+#[test]
+fn inspect_summarises_a_demo_file() {
+    let f = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/robomimic/dgn_written_lift.hdf5");
+    let (code, out, err) = dgn(&["inspect", f]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("task      lift"), "{out}");
+    assert!(out.contains("demos     3 (150 samples"), "{out}");
+    assert!(out.contains("success   3/3"), "{out}");
+    assert!(out.contains("mask      train: 2 demos"), "{out}");
+    assert!(out.contains("obs       object-state                     (51, 10)"), "{out}");
+    let (code, out, _) = dgn(&["inspect", LIFT_DEMO]);
+    assert_eq!(code, 0);
+    assert!(out.contains("warning   actions outside [-1, 1]"), "{out}");
+    let (code, _, err) = dgn(&["inspect", "/no/such.hdf5"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("/no/such.hdf5: /: no such file"), "{err}");
+}

@@ -36,6 +36,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Summarise a robomimic/robosuite demo file: demos, lengths, masks, keys, action ranges.
+    Inspect { file: PathBuf },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -72,6 +74,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model { file, steps } => model_info(&file, steps),
         Command::Replay { file, task, json } => replay(&file, task, json),
+        Command::Inspect { file } => {
+            dgn_rs::inspect::inspect(&file).map(|s| print!("{s}")).map_err(Into::into)
+        }
         Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {
             bench_env(task, steps, reps, !skip_parked_contacts, json)
         }
