@@ -403,6 +403,49 @@ impl RobosuiteEnv {
         Ok(obs)
     }
 
+    /// The observation dictionary robomimic's `EnvRobosuite.get_observation` builds (what its
+    /// datasets store): `object` (= `object-state`) and every `robot0_*` observable robosuite
+    /// defines, active or not (env_robosuite.py:177-212), computed like
+    /// [`observe_fresh`](Self::observe_fresh) on scratch data.
+    pub fn observe_robomimic(&mut self) -> SimResult<Obs> {
+        let mut scratch = match self.scratch.take() {
+            Some(d) if Arc::ptr_eq(d.model(), &self.model) => d,
+            _ => Data::new(self.model.clone())?,
+        };
+        scratch.set_state(&self.data.state())?;
+        scratch.forward()?;
+        let o = self.observe_data(&scratch);
+        let ids = &self.robot.ids;
+        let nv = self.model.nv();
+        let (mut jp, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+        // robot0_eef_vel_lin/ang: get_body_xvelp/xvelr of the hand body (single_arm.py:314-319).
+        scratch.jac_body(ids.hand_body, &mut jp, &mut jr)?;
+        let qvel = scratch.qvel().to_vec();
+        let mul = |j: &[f64]| -> Vec<f64> {
+            (0..3).map(|r| (0..nv).map(|c| j[r * nv + c] * qvel[c]).sum()).collect()
+        };
+        let joint_pos: Vec<f64> = ids.arm_qpos.iter().map(|&i| scratch.qpos()[i]).collect();
+        let mut out = Obs::default();
+        out.push("object", o.get("object-state").expect("observe pushes object-state").to_vec());
+        out.push("robot0_joint_pos", joint_pos);
+        for k in [
+            "robot0_joint_pos_cos",
+            "robot0_joint_pos_sin",
+            "robot0_joint_vel",
+            "robot0_eef_pos",
+            "robot0_eef_quat",
+        ] {
+            out.push(k, o.get(k).expect("proprio key").to_vec());
+        }
+        out.push("robot0_eef_vel_lin", mul(&jp));
+        out.push("robot0_eef_vel_ang", mul(&jr));
+        for k in ["robot0_gripper_qpos", "robot0_gripper_qvel"] {
+            out.push(k, o.get(k).expect("proprio key").to_vec());
+        }
+        self.scratch = Some(scratch);
+        Ok(out)
+    }
+
     /// The current episode's model as a robosuite-style `model_file`: our scene XML (with this
     /// episode's randomised parameters) whose asset paths read `/robosuite/models/assets/<rel>`,
     /// which robosuite's `edit_model_xml` and our own loader both remap onto their asset trees.

@@ -16,8 +16,8 @@ pub struct RecordConfig {
 
 /// Rolls out `policy` from `env.reset(seed)` and returns the episode as a robomimic demo if it
 /// succeeded, else `None`. Observations are stored as robomimic's `dataset_states_to_obs.py`
-/// stores them: recomputed from each state (fresh kinematics); the episode itself is unchanged
-/// by the recording. `dones` follows its `done_mode=2`: 1 on success and at the last step.
+/// stores them: its key set ([`RobosuiteEnv::observe_robomimic`]), recomputed from each state;
+/// the episode itself is unchanged by the recording. `dones` follows its `done_mode=2`: 1 on success and at the last step.
 pub fn record_episode(
     env: &mut RobosuiteEnv,
     seed: u64,
@@ -29,7 +29,7 @@ pub fn record_episode(
     let model_file = env.model_file()?;
     let (mut states, mut actions, mut rewards, mut dones) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut obs: Vec<Obs> = vec![env.observe_fresh()?];
+    let mut obs: Vec<Obs> = vec![env.observe_robomimic()?];
     let mut success_at = None;
     let mut t = 0;
     loop {
@@ -37,7 +37,7 @@ pub fn record_episode(
         states.push(env.state());
         let out = env.step(&a)?;
         actions.push(a);
-        obs.push(env.observe_fresh()?);
+        obs.push(env.observe_robomimic()?);
         rewards.push(out.reward);
         dones.push(out.success as u8 as f64);
         t += 1;

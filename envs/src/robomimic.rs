@@ -204,8 +204,21 @@ impl DemoFile {
 
     /// Reads one demo, checking its shapes against each other and the action range.
     pub fn read_demo(&self, name: &str) -> Result<Demo, DemoFileError> {
+        self.read_demo_with(name, false)
+    }
+
+    /// [`read_demo`](Self::read_demo), optionally clipping actions to [-1, 1] instead of refusing
+    /// them. robosuite's raw human demos (and robomimic files converted from them) store the
+    /// unclipped teleoperation deltas; the controller clips them (`scale_action`), so clipping is
+    /// exactly what the env executed.
+    pub fn read_demo_with(&self, name: &str, clip_actions: bool) -> Result<Demo, DemoFileError> {
         let g = format!("data/{name}");
-        let actions = self.array(&format!("{g}/actions"))?;
+        let mut actions = self.array(&format!("{g}/actions"))?;
+        if clip_actions {
+            for v in &mut actions.data {
+                *v = v.clamp(-1.0, 1.0);
+            }
+        }
         let t = actions.rows;
         if actions.cols != 7 {
             return Err(self.err(
@@ -288,6 +301,16 @@ impl DemoFile {
         filter: Option<&str>,
         limit: Option<usize>,
     ) -> Result<DemoSet, DemoFileError> {
+        self.read_set_with(filter, limit, false)
+    }
+
+    /// [`read_set`](Self::read_set) with [`read_demo_with`](Self::read_demo_with)'s clipping.
+    pub fn read_set_with(
+        &self,
+        filter: Option<&str>,
+        limit: Option<usize>,
+        clip_actions: bool,
+    ) -> Result<DemoSet, DemoFileError> {
         let mut names = self.demos()?;
         let masks = self.masks()?;
         for (m, list) in &masks {
@@ -313,7 +336,8 @@ impl DemoFile {
             names.truncate(n);
         }
         let env_args = self.attr_string("data", "env_args").ok();
-        let demos = names.iter().map(|n| self.read_demo(n)).collect::<Result<_, _>>()?;
+        let demos =
+            names.iter().map(|n| self.read_demo_with(n, clip_actions)).collect::<Result<_, _>>()?;
         Ok(DemoSet { env_args, demos, masks })
     }
 }

@@ -64,8 +64,8 @@ fn recorded_demo_is_cut_after_success_and_round_trips() {
     let eef = demo.obs("robot0_eef_pos").unwrap();
     assert_eq!((eef.rows, eef.cols), (t, 3));
     // next_obs[t] == obs[t + 1].
-    let next = &demo.next_obs.iter().find(|(k, _)| k == "object-state").unwrap().1;
-    let now = demo.obs("object-state").unwrap();
+    let next = &demo.next_obs.iter().find(|(k, _)| k == "object").unwrap().1;
+    let now = demo.obs("object").unwrap();
     assert_eq!(next.row(0), now.row(1));
     // Recording leaves the episode as it would have been without it.
     let mut plain = RobosuiteEnv::new(EnvConfig::new(TaskKind::Lift)).unwrap();

@@ -295,6 +295,23 @@ impl Data {
         Ok(())
     }
 
+    /// Body-origin Jacobians (`mj_jacBody`): translational and rotational, each 3×nv row-major.
+    pub fn jac_body(&mut self, body: usize, jacp: &mut [f64], jacr: &mut [f64]) -> SimResult<()> {
+        let nv = self.model.nv();
+        assert!(body < self.model.nbody(), "body {body} out of range");
+        if jacp.len() != 3 * nv || jacr.len() != 3 * nv {
+            return Err(SimError::Length {
+                what: "mj_jacBody output",
+                expected: 3 * nv,
+                got: jacp.len().min(jacr.len()),
+            });
+        }
+        let (m, d) = (self.model.ffi(), self.ptr.as_ptr());
+        // SAFETY: buffers have 3*nv doubles, body id checked.
+        unsafe { sys::mj_jacBody(m, d, jacp.as_mut_ptr(), jacr.as_mut_ptr(), body as i32) };
+        Ok(())
+    }
+
     /// Dense joint-space inertia matrix (`mj_fullM` of `qM`), nv×nv row-major.
     pub fn full_mass_matrix(&self, out: &mut [f64]) -> SimResult<()> {
         let nv = self.model.nv();
