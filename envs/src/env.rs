@@ -446,13 +446,14 @@ impl RobosuiteEnv {
         Ok(out)
     }
 
-    /// The current episode's model as a robosuite-style `model_file`: our scene XML (with this
-    /// episode's randomised parameters) whose asset paths read `/robosuite/models/assets/<rel>`,
-    /// which robosuite's `edit_model_xml` and our own loader both remap onto their asset trees.
+    /// The current episode's model as a robosuite `model_file`: robosuite's full scene XML
+    /// (`assets/scenes/<task>_full.xml`, visual geoms included, from tools/export_full_scenes.py)
+    /// with this episode's randomised values and asset paths `/robosuite/models/assets/<rel>`,
+    /// which robosuite's `edit_model_xml` and our own loader both remap. robomimic can therefore
+    /// reload and re-render our episodes.
     pub fn model_file(&self) -> SimResult<String> {
-        let path = assets_dir().join(self.cfg.task.scene());
-        let xml = std::fs::read_to_string(&path)
-            .map_err(|source| SimError::Io { path: path.clone(), source })?;
+        let path = assets_dir().join(format!("scenes/{}_full.xml", self.cfg.task.name()));
+        let xml = std::fs::read_to_string(&path).map_err(|source| SimError::Io { path: path.clone(), source })?;
         let origin = path.display().to_string();
         let cube = if self.cfg.task == TaskKind::Lift {
             let g = self.model.geom_id("cube_g0")?;
@@ -461,17 +462,8 @@ impl RobosuiteEnv {
             None
         };
         crate::sim::xml::rewrite(&xml, &origin, |el| {
-            if el.name == "compiler" {
-                el.remove("meshdir");
-            }
-            if el.name == "mesh" {
-                if let Some(f) = el.get("file") {
-                    let portable = format!("/robosuite/models/assets/{f}");
-                    el.set("file", portable);
-                }
-            }
-            if let (Some(h), true) = (cube, el.name == "geom" && el.get("name") == Some("cube_g0"))
-            {
+            let is_cube = matches!(el.get("name"), Some("cube_g0") | Some("cube_g0_vis"));
+            if let (Some(h), true) = (cube, el.name == "geom" && is_cube) {
                 el.set("size", format!("{:?} {:?} {:?}", h[0], h[1], h[2]));
             }
             Ok(crate::sim::xml::Action::Keep)
