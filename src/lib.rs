@@ -1,5 +1,6 @@
 //! The root package: the `dgn` command line's subcommands, over `envs` and `dgn-core`.
 
 pub mod bench;
+pub mod demos;
 pub mod inspect;
 pub mod replay;

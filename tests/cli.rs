@@ -141,11 +141,92 @@ fn inspect_summarises_a_demo_file() {
     assert!(out.contains("demos     3 (150 samples"), "{out}");
     assert!(out.contains("success   3/3"), "{out}");
     assert!(out.contains("mask      train: 2 demos"), "{out}");
-    assert!(out.contains("obs       object-state                     (51, 10)"), "{out}");
+    assert!(out.contains("obs       object                           (51, 10)"), "{out}");
     let (code, out, _) = dgn(&["inspect", LIFT_DEMO]);
     assert_eq!(code, 0);
     assert!(out.contains("warning   actions outside [-1, 1]"), "{out}");
     let (code, _, err) = dgn(&["inspect", "/no/such.hdf5"]);
     assert_eq!(code, 1);
     assert!(err.contains("/no/such.hdf5: /: no such file"), "{err}");
+}
+
+#[test]
+fn demos_are_deterministic_and_readable() {
+    let (a, b) = (tmp("demos_a.hdf5"), tmp("demos_b.hdf5"));
+    for p in [&a, &b] {
+        let (code, out, err) = dgn(&[
+            "demos",
+            "--task",
+            "lift",
+            "--n",
+            "3",
+            "--seed",
+            "7",
+            "-o",
+            p.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(v["demos"], 3);
+        assert!(v["attempts"].as_u64().unwrap() >= 3);
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "same seed, same bytes");
+    let (code, out, _) = dgn(&["inspect", a.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("demos     3")
+            && out.contains("success   3/3")
+            && out.contains("mask      train: 2 demos"),
+        "{out}"
+    );
+    let c = tmp("demos_c.hdf5");
+    dgn(&[
+        "demos",
+        "--task",
+        "lift",
+        "--n",
+        "3",
+        "--seed",
+        "8",
+        "-o",
+        c.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap(), "another seed, other demos");
+}
+
+#[test]
+fn mh_demos_carry_operator_masks() {
+    let p = tmp("demos_mh.hdf5");
+    let (code, _, err) = dgn(&[
+        "demos",
+        "--task",
+        "lift",
+        "--n",
+        "6",
+        "--style",
+        "mh",
+        "-o",
+        p.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (_, out, _) = dgn(&["inspect", p.to_str().unwrap()]);
+    for m in ["better: 2 demos", "okay: 2 demos", "worse: 2 demos", "train: 5 demos", "valid: 1 demos"] {
+        assert!(out.contains(m), "{m}: {out}");
+    }
+}
+
+#[test]
+fn demos_reject_bad_arguments() {
+    let p = tmp("never.hdf5");
+    let (code, _, err) = dgn(&["demos", "--task", "lift", "--n", "0", "-o", p.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--n must be at least 1"), "{err}");
+    let (code, _, err) =
+        dgn(&["demos", "--task", "lift", "--n", "2", "--style", "pro", "-o", p.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown style \"pro\""), "{err}");
+    assert!(!p.exists());
 }

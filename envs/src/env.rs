@@ -453,7 +453,8 @@ impl RobosuiteEnv {
     /// reload and re-render our episodes.
     pub fn model_file(&self) -> SimResult<String> {
         let path = assets_dir().join(format!("scenes/{}_full.xml", self.cfg.task.name()));
-        let xml = std::fs::read_to_string(&path).map_err(|source| SimError::Io { path: path.clone(), source })?;
+        let xml = std::fs::read_to_string(&path)
+            .map_err(|source| SimError::Io { path: path.clone(), source })?;
         let origin = path.display().to_string();
         let cube = if self.cfg.task == TaskKind::Lift {
             let g = self.model.geom_id("cube_g0")?;

@@ -4,6 +4,7 @@
 //! [`sim`] is the safe MuJoCo layer the tasks are built on; [`RobosuiteEnv`] is the environment.
 
 pub mod env;
+pub mod experts;
 pub mod foreign;
 pub mod math;
 pub mod obs;

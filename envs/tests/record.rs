@@ -104,7 +104,10 @@ fn model_file_reloads_to_the_episode_physics() {
     other.reset_to(&env.state(), Some((&xml, "model_file"))).unwrap();
     let (a, b) = (env.model().clone(), other.model().clone());
     // robosuite's full scene has the visual geoms too (so geom ids differ); the physics does not.
-    assert_eq!(a.geom_size(a.geom_id("cube_g0").unwrap()), b.geom_size(b.geom_id("cube_g0").unwrap()));
+    assert_eq!(
+        a.geom_size(a.geom_id("cube_g0").unwrap()),
+        b.geom_size(b.geom_id("cube_g0").unwrap())
+    );
     let cube = a.body_id("cube_main").unwrap();
     assert_eq!(cube, b.body_id("cube_main").unwrap());
     assert!((a.body_mass(cube) - b.body_mass(cube)).abs() < 1e-15);

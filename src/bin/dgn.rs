@@ -36,6 +36,25 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Generate robomimic-format demos with the scripted experts (successful episodes only).
+    Demos {
+        #[arg(long, value_parser = parse_task)]
+        task: TaskKind,
+        /// Number of successful demos to keep.
+        #[arg(long)]
+        n: usize,
+        /// ph: one proficient strategy; mh: three operators (better/okay/worse) with masks.
+        #[arg(long, default_value = "ph", value_parser = dgn_rs::demos::DatasetStyle::parse)]
+        style: dgn_rs::demos::DatasetStyle,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output HDF5 file.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+        /// Print the generation statistics as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Summarise a robomimic/robosuite demo file: demos, lengths, masks, keys, action ranges.
     Inspect { file: PathBuf },
     /// Benchmarks.
@@ -74,6 +93,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model { file, steps } => model_info(&file, steps),
         Command::Replay { file, task, json } => replay(&file, task, json),
+        Command::Demos { task, n, style, seed, out, json } => {
+            demos(task, n, style, seed, &out, json)
+        }
         Command::Inspect { file } => {
             dgn_rs::inspect::inspect(&file).map(|s| print!("{s}")).map_err(Into::into)
         }
@@ -91,6 +113,32 @@ fn main() -> ExitCode {
 }
 
 type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+fn demos(
+    task: TaskKind,
+    n: usize,
+    style: dgn_rs::demos::DatasetStyle,
+    seed: u64,
+    out: &std::path::Path,
+    json: bool,
+) -> CliResult {
+    let stats = dgn_rs::demos::generate(task, n, style, seed, out, !json)?;
+    if json {
+        println!("{}", serde_json::to_string(&stats)?);
+    } else {
+        println!(
+            "{}: {} demos ({} samples, mean length {:.1}) from {} attempts ({:.0}% success) -> {}",
+            stats.task,
+            stats.demos,
+            stats.samples,
+            stats.mean_length,
+            stats.attempts,
+            100.0 * stats.success_rate,
+            out.display()
+        );
+    }
+    Ok(())
+}
 
 fn replay(file: &std::path::Path, task: Option<TaskKind>, json: bool) -> CliResult {
     let r = dgn_rs::replay::replay_file(file, task)?;

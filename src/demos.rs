@@ -1,0 +1,187 @@
+//! `dgn demos`: robomimic-format datasets from the scripted experts, and the default datasets
+//! training uses when none is given.
+
+use std::path::{Path, PathBuf};
+
+use envs::experts::{self, Operator, Style};
+use envs::record::{record_episode, RecordConfig};
+use envs::robomimic::{write_set, Demo, DemoSet};
+use envs::{EnvConfig, RobosuiteEnv, TaskKind};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+/// Which kind of dataset: robomimic's proficient-human (`ph`) or multi-human (`mh`) flavour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DatasetStyle {
+    Ph,
+    /// Three operators (better, okay, worse), interleaved, with `mask/<operator>` lists.
+    Mh,
+}
+
+impl DatasetStyle {
+    pub fn parse(s: &str) -> Result<DatasetStyle, String> {
+        match s {
+            "ph" => Ok(DatasetStyle::Ph),
+            "mh" => Ok(DatasetStyle::Mh),
+            _ => Err(format!("unknown style {s:?}; expected ph or mh")),
+        }
+    }
+}
+
+/// What a generation run did.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct GenerationStats {
+    pub task: String,
+    pub demos: usize,
+    pub attempts: usize,
+    pub success_rate: f64,
+    pub mean_length: f64,
+    pub samples: usize,
+}
+
+/// Env steps kept after the first success: robomimic's human demos end shortly after it.
+const STEPS_AFTER_SUCCESS: usize = 5;
+
+fn operator_name(op: Operator) -> &'static str {
+    match op {
+        Operator::Better => "better",
+        Operator::Okay => "okay",
+        Operator::Worse => "worse",
+    }
+}
+
+/// Generates `n` successful expert demos for `task` and writes them to `out`. Deterministic:
+/// attempt `k` resets the env with seed `seed · 1_000_003 + k` and draws the expert's randomness
+/// from the same seed, and failed attempts are skipped.
+pub fn generate(
+    task: TaskKind,
+    n: usize,
+    style: DatasetStyle,
+    seed: u64,
+    out: &Path,
+    progress: bool,
+) -> Result<GenerationStats, String> {
+    if n == 0 {
+        return Err("--n must be at least 1".into());
+    }
+    let cfg = EnvConfig::new(task);
+    let mut env = RobosuiteEnv::new(cfg.clone()).map_err(|e| e.to_string())?;
+    let rc = RecordConfig { steps_after_success: STEPS_AFTER_SUCCESS, max_steps: cfg.horizon };
+    let bar = progress.then(|| {
+        let b = indicatif::ProgressBar::new(n as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{msg} [{bar:30}] {pos}/{len} demos, {elapsed} (eta {eta})",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b.set_message(format!("{task} {}", if style == DatasetStyle::Ph { "ph" } else { "mh" }));
+        b
+    });
+    let mut demos: Vec<Demo> = Vec::new();
+    let mut masks: Vec<(String, Vec<String>)> = Vec::new();
+    if style == DatasetStyle::Mh {
+        masks = Operator::ALL.iter().map(|&o| (operator_name(o).to_string(), Vec::new())).collect();
+    }
+    // Enough for experts at the lowest target rate (25 %); give up early on one that
+    // never succeeds.
+    let max_attempts = 5 * n + 20;
+    let mut attempts = 0;
+    while demos.len() < n {
+        if attempts >= max_attempts || (attempts >= 20 && demos.is_empty()) {
+            return Err(format!(
+                "{task}: only {} of {n} demos succeeded in {attempts} attempts",
+                demos.len()
+            ));
+        }
+        let k = demos.len();
+        let (expert_style, op) = match style {
+            DatasetStyle::Ph => (Style::Ph, None),
+            DatasetStyle::Mh => {
+                let op = Operator::ALL[k % 3];
+                (Style::Mh(op), Some(op))
+            }
+        };
+        let episode_seed = seed.wrapping_mul(1_000_003).wrapping_add(attempts as u64);
+        attempts += 1;
+        let mut expert = experts::expert(task, expert_style);
+        let mut rng = StdRng::seed_from_u64(episode_seed);
+        let mut started = false;
+        let name = format!("demo_{k}");
+        let demo = record_episode(&mut env, episode_seed, &name, rc, &mut |env: &RobosuiteEnv| {
+            if !started {
+                expert.reset(env, &mut rng);
+                started = true;
+            }
+            expert.act(env)
+        })
+        .map_err(|e| e.to_string())?;
+        if let Some(d) = demo {
+            if let Some(op) = op {
+                masks[Operator::ALL.iter().position(|&o| o == op).expect("operator")].1.push(name);
+            }
+            demos.push(d);
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    // robomimic's conventional train/valid split (90/10), as its datasets carry.
+    let n_valid = (n / 10).max(usize::from(n >= 2));
+    let names: Vec<String> = demos.iter().map(|d| d.name.clone()).collect();
+    masks.push(("train".into(), names[..n - n_valid].to_vec()));
+    if n_valid > 0 {
+        masks.push(("valid".into(), names[n - n_valid..].to_vec()));
+    }
+    let samples: usize = demos.iter().map(Demo::len).sum();
+    let stats = GenerationStats {
+        task: task.name().to_string(),
+        demos: n,
+        attempts,
+        success_rate: n as f64 / attempts as f64,
+        mean_length: samples as f64 / n as f64,
+        samples,
+    };
+    let set = DemoSet { env_args: Some(cfg.robomimic_env_args()), demos, masks };
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    write_set(out, &set, true).map_err(|e| e.to_string())?;
+    Ok(stats)
+}
+
+/// Demos per task in the default datasets: the official DGN runs use the first 50 demos.
+pub const DEFAULT_NUM_DEMOS: usize = 50;
+
+/// Where default datasets are cached: `$DGN_CACHE_DIR`, else `$XDG_CACHE_HOME/dgn-rs`, else
+/// `~/.cache/dgn-rs`.
+pub fn cache_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("DGN_CACHE_DIR") {
+        return PathBuf::from(d);
+    }
+    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
+        return PathBuf::from(d).join("dgn-rs");
+    }
+    let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
+    home.join(".cache/dgn-rs")
+}
+
+/// The default ph dataset for `task`, generated deterministically (seed 0) on first use.
+pub fn default_dataset(task: TaskKind, progress: bool) -> Result<PathBuf, String> {
+    let path = cache_dir().join(format!("demos/{}_ph_{DEFAULT_NUM_DEMOS}_seed0.hdf5", task.name()));
+    if !path.is_file() {
+        if progress {
+            eprintln!(
+                "generating the default {task} dataset into {} (first use only)",
+                path.display()
+            );
+        }
+        generate(task, DEFAULT_NUM_DEMOS, DatasetStyle::Ph, 0, &path, progress)?;
+    }
+    Ok(path)
+}
