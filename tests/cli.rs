@@ -213,7 +213,9 @@ fn mh_demos_carry_operator_masks() {
     ]);
     assert_eq!(code, 0, "{err}");
     let (_, out, _) = dgn(&["inspect", p.to_str().unwrap()]);
-    for m in ["better: 2 demos", "okay: 2 demos", "worse: 2 demos", "train: 5 demos", "valid: 1 demos"] {
+    for m in
+        ["better: 2 demos", "okay: 2 demos", "worse: 2 demos", "train: 5 demos", "valid: 1 demos"]
+    {
         assert!(out.contains(m), "{m}: {out}");
     }
 }
