@@ -391,13 +391,8 @@ impl RobosuiteEnv {
     /// bit-for-bit as it would have been (a forward pass on the live data would not: it rewrites
     /// solver state the next step reads).
     pub fn observe_fresh(&mut self) -> SimResult<Obs> {
-        let scratch = match self.scratch.take() {
-            Some(d) if Arc::ptr_eq(d.model(), &self.model) => d,
-            _ => Data::new(self.model.clone())?,
-        };
-        let mut scratch = scratch;
-        scratch.set_state(&self.data.state())?;
-        scratch.forward()?;
+        let state = self.data.state();
+        let scratch = self.scratch_at(&state)?;
         let obs = self.observe_data(&scratch);
         self.scratch = Some(scratch);
         Ok(obs)
@@ -408,12 +403,8 @@ impl RobosuiteEnv {
     /// defines, active or not (env_robosuite.py:177-212), computed like
     /// [`observe_fresh`](Self::observe_fresh) on scratch data.
     pub fn observe_robomimic(&mut self) -> SimResult<Obs> {
-        let mut scratch = match self.scratch.take() {
-            Some(d) if Arc::ptr_eq(d.model(), &self.model) => d,
-            _ => Data::new(self.model.clone())?,
-        };
-        scratch.set_state(&self.data.state())?;
-        scratch.forward()?;
+        let state = self.data.state();
+        let mut scratch = self.scratch_at(&state)?;
         let o = self.observe_data(&scratch);
         let ids = &self.robot.ids;
         let nv = self.model.nv();
@@ -475,15 +466,22 @@ impl RobosuiteEnv {
     /// Task success of an arbitrary flattened state, evaluated on scratch data (the episode is
     /// not touched).
     pub fn success_of_state(&mut self, state: &[f64]) -> SimResult<bool> {
+        let scratch = self.scratch_at(state)?;
+        let ok = self.task.success(&scratch, &self.robot);
+        self.scratch = Some(scratch);
+        Ok(ok)
+    }
+
+    /// The scratch `Data` (reused while the model stays the same) at `state`, kinematics computed.
+    /// Callers put it back into `self.scratch` when done.
+    fn scratch_at(&mut self, state: &[f64]) -> SimResult<Data> {
         let mut scratch = match self.scratch.take() {
             Some(d) if Arc::ptr_eq(d.model(), &self.model) => d,
             _ => Data::new(self.model.clone())?,
         };
         scratch.set_state(state)?;
         scratch.forward()?;
-        let ok = self.task.success(&scratch, &self.robot);
-        self.scratch = Some(scratch);
-        Ok(ok)
+        Ok(scratch)
     }
 
     /// Mutable simulation access for tools (benchmarks, scripted experts with privileged state).
