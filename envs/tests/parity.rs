@@ -34,34 +34,52 @@ pub struct Replay {
     pub labels_equal: bool,
 }
 
+/// An env for replaying fixtures: no horizon or success cut-off, in the given physics order.
+fn fixture_env(task: TaskKind, physics: PhysicsOrder) -> RobosuiteEnv {
+    let cfg =
+        EnvConfig { horizon: 10_000, terminate_on_success: false, physics, ..EnvConfig::new(task) };
+    RobosuiteEnv::new(cfg).unwrap()
+}
+
+/// One recorded episode, with `env` reset to its first state under the semantics it was recorded
+/// with (robosuite's noisy `env.reset()` or robomimic's `reset_to`).
+struct Started {
+    group: String,
+    mode: String,
+    states: envs::robomimic::Array2,
+    actions: envs::robomimic::Array2,
+    obs0: Obs,
+    /// Every obs key, and its recorded rows.
+    keys: Vec<String>,
+    recorded: Vec<envs::robomimic::Array2>,
+}
+
+fn start_episode(f: &DemoFile, env: &mut RobosuiteEnv, demo: &str) -> Started {
+    let g = format!("data/{demo}");
+    let states = f.array(&format!("{g}/states")).unwrap();
+    let actions = f.array(&format!("{g}/actions")).unwrap();
+    let xml = f.attr_string(&g, "model_file").unwrap();
+    let mode = f.attr_string(&g, "reset_mode").unwrap();
+    let cj = f.array(&format!("{g}/controller_initial_joint")).unwrap();
+    let pose: [f64; 7] = std::array::from_fn(|i| cj.data[i]);
+    let start = if mode == "noisy" { ReplayStart::noisy(pose) } else { ReplayStart::robomimic() };
+    let obs0 = env.reset_to_with(states.row(0), Some((&xml, &g)), start).unwrap();
+    let keys: Vec<String> = obs0.keys().map(String::from).collect();
+    let recorded = keys.iter().map(|k| f.array(&format!("{g}/obs/{k}")).unwrap()).collect();
+    Started { group: g, mode, states, actions, obs0, keys, recorded }
+}
+
 /// Replays every episode of a parity fixture open-loop from its first state, with the reset
 /// semantics it was recorded under, comparing states, every obs key, rewards and success.
 pub fn replay_fixture(task: TaskKind, file: &str, physics: PhysicsOrder) -> Vec<Replay> {
     let f = DemoFile::open(fixture(file)).unwrap();
-    let mut env = RobosuiteEnv::new(EnvConfig {
-        horizon: 10_000,
-        terminate_on_success: false,
-        physics,
-        ..EnvConfig::new(task)
-    })
-    .unwrap();
+    let mut env = fixture_env(task, physics);
     let mut out = Vec::new();
     for d in f.demos().unwrap() {
-        let g = format!("data/{d}");
-        let states = f.array(&format!("{g}/states")).unwrap();
-        let actions = f.array(&format!("{g}/actions")).unwrap();
+        let Started { group: g, mode, states, actions, obs0, keys, recorded } =
+            start_episode(&f, &mut env, &d);
         let rewards = f.array(&format!("{g}/rewards")).unwrap();
         let success = f.array(&format!("{g}/success")).unwrap();
-        let xml = f.attr_string(&g, "model_file").unwrap();
-        let mode = f.attr_string(&g, "reset_mode").unwrap();
-        let cj = f.array(&format!("{g}/controller_initial_joint")).unwrap();
-        let pose: [f64; 7] = std::array::from_fn(|i| cj.data[i]);
-        let start =
-            if mode == "noisy" { ReplayStart::noisy(pose) } else { ReplayStart::robomimic() };
-        let obs0 = env.reset_to_with(states.row(0), Some((&xml, &g)), start).unwrap();
-        let keys: Vec<String> = obs0.keys().map(String::from).collect();
-        let recorded: Vec<_> =
-            keys.iter().map(|k| f.array(&format!("{g}/obs/{k}")).unwrap()).collect();
         let obs_err = |o: &Obs, t: usize| -> (f64, String) {
             let mut worst = (0.0, String::new());
             for (k, r) in keys.iter().zip(&recorded) {
@@ -118,12 +136,7 @@ pub fn replay_fixture(task: TaskKind, file: &str, physics: PhysicsOrder) -> Vec<
 fn bundled_human_lift_demos_replay_open_loop_within_1e4() {
     // Measured: demo_1 1.3e-5, demo_2 6.2e-5, demo_3 4.5e-5 over 481/509/391 steps.
     let f = DemoFile::open(fixture("robosuite_lift_demo.hdf5")).unwrap();
-    let mut env = RobosuiteEnv::new(EnvConfig {
-        horizon: 10_000,
-        terminate_on_success: false,
-        ..EnvConfig::new(TaskKind::Lift)
-    })
-    .unwrap();
+    let mut env = fixture_env(TaskKind::Lift, PhysicsOrder::Fast);
     let demos = f.demos().unwrap();
     assert_eq!(demos, ["demo_1", "demo_2", "demo_3"]);
     for d in demos {
@@ -188,28 +201,10 @@ pub fn replay_state_groups(
     physics: PhysicsOrder,
 ) -> Vec<(String, Vec<Vec<f64>>, Vec<f64>)> {
     let f = DemoFile::open(fixture(file)).unwrap();
-    let mut env = RobosuiteEnv::new(EnvConfig {
-        horizon: 10_000,
-        terminate_on_success: false,
-        physics,
-        ..EnvConfig::new(task)
-    })
-    .unwrap();
+    let mut env = fixture_env(task, physics);
     let mut out = Vec::new();
     for d in f.demos().unwrap() {
-        let g = format!("data/{d}");
-        let states = f.array(&format!("{g}/states")).unwrap();
-        let actions = f.array(&format!("{g}/actions")).unwrap();
-        let xml = f.attr_string(&g, "model_file").unwrap();
-        let mode = f.attr_string(&g, "reset_mode").unwrap();
-        let cj = f.array(&format!("{g}/controller_initial_joint")).unwrap();
-        let pose: [f64; 7] = std::array::from_fn(|i| cj.data[i]);
-        let start =
-            if mode == "noisy" { ReplayStart::noisy(pose) } else { ReplayStart::robomimic() };
-        let obs0 = env.reset_to_with(states.row(0), Some((&xml, &g)), start).unwrap();
-        let keys: Vec<String> = obs0.keys().map(String::from).collect();
-        let recorded: Vec<_> =
-            keys.iter().map(|k| f.array(&format!("{g}/obs/{k}")).unwrap()).collect();
+        let Started { states, actions, keys, recorded, .. } = start_episode(&f, &mut env, &d);
         let (mut errs, mut obs_errs) = (Vec::new(), Vec::new());
         for t in 0..actions.rows {
             let o = env.step(actions.row(t)).unwrap().obs;
