@@ -1,6 +1,9 @@
 //! The root package: the `dgn` command line's subcommands, over `envs` and `dgn-core`.
 
 pub mod bench;
+pub mod bench_learner;
 pub mod demos;
 pub mod inspect;
 pub mod replay;
+pub mod rl_env;
+pub mod train;

@@ -127,29 +127,17 @@ fn check_mh(task: TaskKind, seeds: std::ops::Range<u64>, min_success: usize) {
     }
 }
 
-/// ToolHang: the expert is only partial (see `envs::experts::tool_hang`): it assembles the
-/// frame (measured 7/10 on seeds 0..10, first at step ~248; seeds 0..6 give 5/6) but does not
-/// yet hang the wrench (0 successes). This checks the frame half, stopping each episode once the
-/// frame is assembled (or after 400 steps): ≥ 3 of 6 seeds.
+/// ToolHang ph: measured 20/20 on seeds 0..20, mean 673 steps (robomimic ph ≈ 480; horizon
+/// 900). 8 seeds, ≥ 6 required; one seed is replayed for determinism, and the actions are in range.
 #[test]
-fn tool_hang_ph_assembles_the_frame() {
-    let mut env = env(TaskKind::ToolHang);
-    let mut ex = experts::expert(TaskKind::ToolHang, Style::Ph);
-    let mut assembled = 0;
-    for seed in 0..6 {
-        env.reset(seed).unwrap();
-        ex.reset(&env, &mut experts::episode_rng(seed));
-        for _ in 0..400 {
-            let out = env.step(&ex.act(&env)).unwrap();
-            if out.obs.get("frame_is_assembled").unwrap()[0] > 0.5 {
-                assembled += 1;
-                break;
-            }
-            assert!(!out.done, "seed {seed}: episode ended early");
-        }
-    }
-    println!("tool_hang ph: frame assembled on {assembled}/6 seeds");
-    assert!(assembled >= 3, "frame assembled on {assembled}/6");
+fn tool_hang_ph_meets_target() {
+    let eps = run(TaskKind::ToolHang, Style::Ph, 0..8);
+    report(TaskKind::ToolHang, Style::Ph, &eps);
+    assert!(successes(&eps) >= 6, "tool_hang ph: {}/8", successes(&eps));
+    assert!(eps.iter().all(|e| !e.unstable));
+    assert!(eps.iter().flat_map(|e| e.actions.iter().flatten()).all(|x| (-1.0..=1.0).contains(x)));
+    let again = run(TaskKind::ToolHang, Style::Ph, [5]);
+    assert_eq!(again[0].actions, eps[5].actions, "tool_hang ph not deterministic");
 }
 
 /// The same seed gives the same actions; the Ph expert's actions are in range.

@@ -57,6 +57,8 @@ enum Command {
     },
     /// Summarise a robomimic/robosuite demo file: demos, lengths, masks, keys, action ranges.
     Inspect { file: PathBuf },
+    /// Train DGN or RLPD on a task; writes config.toml, eval.csv, train.csv and checkpoints.
+    Train(Box<TrainArgs>),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -81,6 +83,141 @@ enum Bench {
         #[arg(long)]
         json: bool,
     },
+    /// Critic/actor updates per second and the DGN refit time at batch 256 on Lift's dimensions.
+    Learner {
+        /// paper (3x1024) or cpu (3x256).
+        #[arg(long, default_value = "cpu", value_parser = dgn_core::Preset::parse)]
+        preset: dgn_core::Preset,
+        /// Timed updates of each kind.
+        #[arg(long, default_value_t = 40)]
+        iters: usize,
+        /// Tensor-backend threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(clap::Args)]
+struct TrainArgs {
+    /// A TOML config (see configs/); otherwise the shipped configs/<task>_<algo>[_cpu].toml.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    #[arg(long, value_parser = parse_task)]
+    task: Option<TaskKind>,
+    /// dgn or rlpd.
+    #[arg(long, value_parser = dgn_core::Algo::parse)]
+    algo: Option<dgn_core::Algo>,
+    /// paper (official 3x1024 nets) or cpu (3x256); picks the shipped config without --config.
+    #[arg(long)]
+    preset: Option<String>,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run directory (default runs/<task>_<algo>_<preset>_seed<S>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Env-step budget.
+    #[arg(long)]
+    steps: Option<u64>,
+    #[arg(long)]
+    eval_every: Option<u64>,
+    #[arg(long)]
+    eval_episodes: Option<usize>,
+    /// A robomimic HDF5 demo file (default: the task's generated default dataset).
+    #[arg(long)]
+    demos: Option<PathBuf>,
+    /// Use the first N demos.
+    #[arg(long)]
+    num_demos: Option<usize>,
+    /// Use the demos of mask/<FILTER> (e.g. worse).
+    #[arg(long)]
+    filter: Option<String>,
+    /// Threads for the tensor backend and evaluation (0 = all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Any config field: --set td3.tau=0.005 --set dgn.update_every=500 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Continue the run in DIR from its latest checkpoint (with its config.toml).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "task", "algo", "preset", "seed", "out", "steps", "eval_every", "eval_episodes", "demos", "num_demos", "filter", "set"])]
+    resume: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn train(a: TrainArgs) -> CliResult {
+    use dgn_rs::train::{resolve_config, ConfigRequest};
+    let (cfg, out, resume) = if let Some(dir) = &a.resume {
+        let file = dir.join("config.toml");
+        if !file.is_file() {
+            return Err(format!("--resume {}: no config.toml there", dir.display()).into());
+        }
+        let mut overrides = Vec::new();
+        if let Some(t) = a.threads {
+            overrides.push(("threads".to_string(), t.to_string()));
+        }
+        let req = ConfigRequest { file: Some(file), overrides, ..Default::default() };
+        (resolve_config(&req)?, dir.clone(), true)
+    } else {
+        let mut overrides: Vec<(String, String)> = Vec::new();
+        let mut put = |k: &str, v: Option<String>| {
+            if let Some(v) = v {
+                overrides.push((k.to_string(), v));
+            }
+        };
+        let quoted = |s: &str| toml::Value::String(s.to_string()).to_string();
+        put("seed", a.seed.map(|v| v.to_string()));
+        put("steps", a.steps.map(|v| v.to_string()));
+        put("eval_every", a.eval_every.map(|v| v.to_string()));
+        put("eval_episodes", a.eval_episodes.map(|v| v.to_string()));
+        put("threads", a.threads.map(|v| v.to_string()));
+        put("demos.path", a.demos.as_ref().map(|p| quoted(&p.display().to_string())));
+        put("demos.num", a.num_demos.map(|v| v.to_string()));
+        put("demos.filter", a.filter.as_deref().map(quoted));
+        for kv in &a.set {
+            let (k, v) =
+                kv.split_once('=').ok_or_else(|| format!("--set {kv:?}: expected KEY=VALUE"))?;
+            overrides.push((k.trim().to_string(), v.trim().to_string()));
+        }
+        if let Some(p) = &a.demos {
+            if !p.is_file() {
+                return Err(format!("--demos {}: no such file", p.display()).into());
+            }
+        }
+        let req = ConfigRequest {
+            file: a.config.clone(),
+            task: a.task,
+            algo: a.algo,
+            preset: a.preset.clone(),
+            overrides,
+        };
+        let cfg = resolve_config(&req)?;
+        let out = a.out.clone().unwrap_or_else(|| {
+            PathBuf::from(format!(
+                "runs/{}_{}_{}_seed{}",
+                cfg.task,
+                cfg.algo.name(),
+                if cfg.preset == dgn_core::Preset::Cpu { "cpu" } else { "paper" },
+                cfg.seed
+            ))
+        });
+        if out.join("checkpoints").exists() || out.join("eval.csv").exists() {
+            return Err(format!(
+                "{} already holds a run; continue it with --resume {0} or pick another --out",
+                out.display()
+            )
+            .into());
+        }
+        (cfg, out, false)
+    };
+    eprintln!("run directory {}", out.display());
+    let mut obs = dgn_rs::train::ProgressObserver::new(!a.quiet);
+    let summary = dgn_rs::train::run(&cfg, &out, resume, &mut obs)?;
+    drop(obs);
+    print!("{}", dgn_rs::train::success_curve(&summary.evals));
+    Ok(())
 }
 
 fn parse_task(s: &str) -> Result<TaskKind, String> {
@@ -98,6 +235,10 @@ fn main() -> ExitCode {
         }
         Command::Inspect { file } => {
             dgn_rs::inspect::inspect(&file).map(|s| print!("{s}")).map_err(Into::into)
+        }
+        Command::Train(args) => train(*args),
+        Command::Bench { what: Bench::Learner { preset, iters, threads, json } } => {
+            bench_learner(preset, iters, threads, json)
         }
         Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {
             bench_env(task, steps, reps, !skip_parked_contacts, json)
@@ -156,6 +297,25 @@ fn replay(file: &std::path::Path, task: Option<TaskKind>, json: bool) -> CliResu
             println!("      obs {k:<28} {e:.3e}");
         }
     }
+    Ok(())
+}
+
+fn bench_learner(preset: dgn_core::Preset, iters: usize, threads: usize, json: bool) -> CliResult {
+    if iters == 0 {
+        return Err("--iters must be positive".into());
+    }
+    dgn_core::set_threads(threads);
+    let threads = dgn_core::threads(threads);
+    let b = dgn_rs::bench_learner::bench_learner(preset, iters, (iters / 4).max(3), threads);
+    if json {
+        println!("{}", serde_json::to_string(&b)?);
+        return Ok(());
+    }
+    println!(
+        "{} preset ({} threads, batch {}): critic {:.1} updates/s ({} params), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
+        b.preset, b.threads, b.batch, b.critic_updates_per_s, b.critic_params, b.actor_updates_per_s,
+        b.actor_params, b.rl_train_ms, b.refit_ms, b.refit_pairs, b.act_us
+    );
     Ok(())
 }
 

@@ -1,34 +1,37 @@
 //! ToolHang expert: insert the hook frame into the stand, then hang the wrench on the hook.
 //!
-//! **Status: partial.** The frame half works (ph: frame assembled on 7 of 10 seeds, at step
-//! ~248, and it stays assembled); the wrench half does not yet succeed (no full success
-//! measured): turning the grasped wrench from lying flat to hanging (handle down, hole axis along
-//! the hook arm) through OSC deltas drives the Panda's wrist into its joint limits (joint 6 at
-//! 3.75 rad; staging the turn as yaw-then-pitch put joint 5 at ±2.9 and swung the wrench into the
-//! frame), so the hole never reaches the hook. What remains is a joint-limit-aware reorientation
-//! (e.g. a frame arm direction that makes the wrench turn a sideways pitch like the frame's, or
-//! an intermediate regrasp), then tuning the threading.
+//! Measured on fresh resets (seeds 0..20, release build): `Ph` 20/20, mean 673 steps to success
+//! (robomimic's ph demos are ~480); on seeds 0..10 `Mh(Better)` 10/10 (626 steps), `Mh(Okay)`
+//! 3/10 (720), `Mh(Worse)` 2/10 (880) — the slower operators mostly run out of the 900-step
+//! horizon in the wrench half, or knock the frame with their noisier motions.
 //!
-//! Strategy (all targets servo the *objects*, read from the simulator, not the gripper):
-//! 1. Frame: grasp the frame's grip block from above (it lies flat; fingers across the post),
-//!    lift, and turn it upright — the gripper rotates about its finger axis until it points
-//!    sideways (−y) and the post is vertical with the tip down and the hook arm pointing −x.
-//!    (Pointing the gripper forward instead puts joint 5 on its limit.) The target gripper
-//!    orientation is `F* · Fᵀ · R_grip` with `F` the frame's live orientation, so grasp slip is
-//!    corrected. The tip is brought over the stand's mount tube (stand + (0, 0.045); 1 cm
-//!    opening for the 7.5 mm post), centred to 1.5 mm with the post within ~1° of vertical, and
-//!    lowered in until it is within 3.5 cm of the stand base; then release and back off along
-//!    the gripper's approach axis.
-//! 2. Wrench: turn the gripper back down, grasp the wrench by its grip block (fingers across the
-//!    handle; of the two grasp yaws the one whose hanging pose is nearest the Panda's natural
-//!    forward pose), lift, and turn it so the handle hangs with hole 1 on top and the hole axis
-//!    along the hook arm, at a staging point 10 cm beyond the arm's free end. Then put the hole
-//!    just beyond the free end, slightly above the arm line and tilted (top leaning toward the
-//!    post) so the ring passes over the 12 mm hook stub, slide it along the arm, straighten,
-//!    lower it onto the arm and let go. (The turn is where it currently fails: see above.)
+//! Why this strategy (all targets servo the *objects*, read from the simulator, not the gripper):
+//! * The hook arm's direction decides whether the wrench can be hung at all. The frame is grasped
+//!   across its post from above, so upright the gripper points perpendicular to the arm; the
+//!   wrench is grasped across its handle from above, so hanging it the gripper points *along*
+//!   the arm. The Panda reaches horizontal poses pointing sideways (±y) or back toward its base
+//!   (−x) with every joint well inside its range, but pointing forward (+x) drives joint 6 to its
+//!   3.75 rad limit. So the frame goes in with the arm along −y (the gripper points back along −x
+//!   while inserting), and the wrench is hung from beyond the arm's free end with the gripper
+//!   pointing +y at the post. Each turn is then one pitch from pointing down; the grasp yaws are
+//!   fixed (not chosen modulo π) so that joint 7 stays inside its range.
+//! * Frame: lift, turn upright (post vertical, tip down) while carrying the tip over the stand's
+//!   mount tube, centre it to 1.5 mm with the post within ~1° of vertical, and insert. The grasp
+//!   pivots about the finger axis, so while the tube holds the tip the gripper keeps the post's
+//!   *top* over the tube (servoing the tip wedges the post against a wall). It is set down slowly
+//!   to 1.6 cm above the base before letting go: a dropped frame's tip cone lands hard and floods
+//!   the contact buffer (an unstable episode). Then back off along the approach axis before going
+//!   up, or the opening fingers drag the frame out. A frame left high in the tube is pressed
+//!   home from above with closed fingers.
+//! * Wrench: the 19.4 mm ring does not pass straight over the arm's free end (arm plus the 12 mm
+//!   hook stub are 19.5 mm tall), so it is hooked: tilted 1 rad (top leaning toward the post),
+//!   the ring's top bar is slid over the stub while its bottom bar is still beyond the arm's end
+//!   (both have ~2.5 mm margin at the hooking point), lowered onto the arm, and the handle is
+//!   swung under the arm about the top bar until the wrench hangs straight; then let go and back
+//!   off along the arm. The hole ends ~1.4 cm in along the arm, resting on it.
 //!
 //! * `Ph`: the sequence above, smooth and unhurried.
-//! * `Mh(Better)`: faster, higher insertion speed.
+//! * `Mh(Better)`: faster, higher insertion speed, a quicker swing.
 //! * `Mh(Okay)`: slower, pauses before each insertion, grasps the frame's grip slightly lower.
 //! * `Mh(Worse)`: slower still and noisy; the first frame insertion is aimed 6 mm off the
 //!   tube, stalls on the stand and is lifted and corrected.
@@ -42,6 +45,15 @@ use crate::math::Vec3;
 const MOUNT: [f64; 2] = [0.0, 0.045];
 /// Top of the stand (tube opening), world z.
 const STAND_TOP: f64 = 0.961;
+/// Wrench ring: radius of its bars' centres.
+const RING_R: f64 = 0.01293;
+/// Ring tilt while hooking (top toward the post), rad.
+const HOOK_TILT: f64 = 1.0;
+/// Hole centre while hooking: along the arm from its free end, and above its centre line.
+const HOOK_S: f64 = 0.00375;
+const HOOK_H: f64 = 0.016;
+/// Height of the ring's top bar centre above the arm's centre line once hooked.
+const TOP_H: f64 = 0.0095;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
@@ -54,14 +66,17 @@ enum Phase {
     FInsert,
     FRelease,
     FBack,
+    FPushAbove,
+    FPush,
     TApproach,
     TDescend,
     TClose,
     TLift,
     TTurn,
     TPre,
-    TThread,
-    TLower,
+    THook,
+    TDrop,
+    TSwing,
     TRelease,
     TBack,
     Done,
@@ -77,6 +92,8 @@ struct Plan {
     /// First insertion aimed off the tube by this much.
     jam: [f64; 2],
     insert_speed: f64,
+    /// Steps to straighten the hooked wrench.
+    swing: usize,
 }
 
 pub struct ToolHangExpert {
@@ -129,10 +146,10 @@ fn unit(v: Vec3) -> Vec3 {
     v.map(|x| x / n)
 }
 
-/// The frame upright: post (local z) up, local y (the grasp's approach) along −y, hook arm
-/// (local x) along −x.
+/// The frame upright: post (local z) up, hook arm (hang site − intersection, local −x) along −y,
+/// so local x along +y and the grasp's approach (local y) along −x.
 fn frame_upright() -> Mat3 {
-    from_cols([-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0])
+    from_cols([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
 }
 
 /// The wrench hanging: handle (local x) down, hole axis (local z) along `arm` (unit, horizontal),
@@ -146,32 +163,18 @@ fn tool_hanging(arm: Vec3, tilt: f64) -> Mat3 {
     math::matmul(&axis_rot(axis, tilt), &r)
 }
 
-/// Grasp yaw on the wrench (fingers across the handle, its local y): of the two alternatives,
-/// the one whose hanging pose (hole axis along the arm, either sign) is closest to the Panda's
-/// natural forward pose — approach +x, hand "up" (grip-site y) toward +z.
+/// Grasp yaw on the wrench: fingers across the handle with the finger axis along the wrench's
+/// local +y, so that hanging it (hole axis along the arm, toward −y) turns the gripper to point
+/// along +y with its finger axis along +x — a single sideways pitch.
 fn tool_grasp_yaw(env: &RobosuiteEnv, id: &Ids) -> f64 {
-    let d = env.data();
-    let t0 = d.body_xmat(id.tool);
-    let arm = unit(math::sub(d.site_xpos(id.hang), d.site_xpos(id.inter)));
-    let base = yaw_of_x(&t0) + std::f64::consts::FRAC_PI_2;
-    let score = |yaw: f64| {
-        let g = math::matmul(&math::transpose(&t0), &down_yaw(yaw));
-        [1.0, -1.0]
-            .iter()
-            .map(|&s| {
-                let r = math::matmul(&tool_hanging([s * arm[0], s * arm[1], 0.0], 0.0), &g);
-                r[2] + r[7]
-            })
-            .fold(f64::MIN, f64::max)
-    };
+    let t0 = env.data().body_xmat(id.tool);
     let (_, g) = grip_pose(env);
-    let a = nearest_equiv(base, yaw_of_x(&g), std::f64::consts::PI, 0);
-    let b = a - std::f64::consts::PI * (a - yaw_of_x(&g)).signum();
-    if score(a) >= score(b) {
-        a
-    } else {
-        b
-    }
+    nearest_equiv(
+        yaw_of_x(&t0) + std::f64::consts::FRAC_PI_2,
+        yaw_of_x(&g),
+        std::f64::consts::TAU,
+        0,
+    )
 }
 
 fn plan_for(style: Style, rng: &mut StdRng) -> Plan {
@@ -183,6 +186,7 @@ fn plan_for(style: Style, rng: &mut StdRng) -> Plan {
             grip_dz: 0.0,
             jam: [0.0; 2],
             insert_speed: 0.25,
+            swing: 40,
         },
         Style::Mh(Operator::Better) => Plan {
             motion: MotionStyle::new(uniform(rng, 0.85, 0.95), 0.15, 0.01),
@@ -191,6 +195,7 @@ fn plan_for(style: Style, rng: &mut StdRng) -> Plan {
             grip_dz: 0.0,
             jam: [0.0; 2],
             insert_speed: 0.3,
+            swing: 30,
         },
         Style::Mh(Operator::Okay) => Plan {
             motion: MotionStyle::new(uniform(rng, 0.6, 0.7), 0.08, 0.02),
@@ -199,6 +204,7 @@ fn plan_for(style: Style, rng: &mut StdRng) -> Plan {
             grip_dz: -0.002,
             jam: [0.0; 2],
             insert_speed: 0.2,
+            swing: 50,
         },
         Style::Mh(Operator::Worse) => {
             let a = uniform(rng, 0.0, std::f64::consts::TAU);
@@ -209,6 +215,7 @@ fn plan_for(style: Style, rng: &mut StdRng) -> Plan {
                 grip_dz: 0.0,
                 jam: [0.006 * a.cos(), 0.006 * a.sin()],
                 insert_speed: 0.2,
+                swing: 60,
             }
         }
     }
@@ -245,8 +252,9 @@ impl Expert for ToolHangExpert {
         let id = ids(env);
         let f = env.data().body_xmat(id.frame);
         let (_, g) = grip_pose(env);
-        // Fingers across the post: finger axis along the frame's local x (horizontal).
-        self.yaw = nearest_equiv(yaw_of_x(&f), yaw_of_x(&g), std::f64::consts::PI, 0);
+        // Fingers across the post, finger axis along the frame's local +x: upright, the gripper
+        // then points back along −x with its finger axis along +y.
+        self.yaw = nearest_equiv(yaw_of_x(&f), yaw_of_x(&g), std::f64::consts::TAU, 0);
         self.set(Phase::FApproach);
     }
 
@@ -349,17 +357,24 @@ impl Expert for ToolHangExpert {
                         with_gripper(a, 1.0)
                     }
                     _ => {
-                        let tip_goal = [tx[0], tx[1], tip[2] - 0.02];
-                        let target = math::add(pos, math::sub(tip_goal, tip));
-                        let a = mover.toward_i(env, target, Some(&r), plan.insert_speed, 0.1);
+                        // The tube holds the tip; keep the post's top over it, so the post stays
+                        // upright even where the grasp pivots about the finger axis.
+                        let top = d.site_xpos(id.inter);
+                        let target =
+                            [pos[0] + tx[0] - top[0], pos[1] + tx[1] - top[1], pos[2] - 0.02];
+                        // Slower near the bottom: the frame is set down, not dropped (a hard
+                        // landing of the tip's cone floods the contact buffer).
+                        let base_z = stand[2] - 0.075;
+                        let speed =
+                            if tip[2] < base_z + 0.06 { 0.5 } else { 1.0 } * plan.insert_speed;
+                        let a = mover.toward_i(env, target, Some(&r), speed, 0.1);
                         if tip[2] < self.best - 0.002 {
                             self.best = tip[2];
                             self.stall = 0;
                         } else {
                             self.stall += 1;
                         }
-                        let base_z = stand[2] - 0.075;
-                        if tip[2] < base_z + 0.035 {
+                        if tip[2] < base_z + 0.016 {
                             self.back_from = pos;
                             self.set(Phase::FRelease);
                         } else if self.stall > 10 {
@@ -384,15 +399,54 @@ impl Expert for ToolHangExpert {
                 with_gripper(a, -1.0)
             }
             Phase::FBack => {
-                // Back off along the gripper's approach axis, then up.
+                // Back off along the gripper's approach axis and up (the arm is stretched out
+                // over the stand: coming back up keeps the elbow off its limit).
                 let z_axis = col(&cur, 2);
-                let back = math::sub(self.back_from, scale(z_axis, 0.08));
+                let back = math::sub(self.back_from, scale(z_axis, 0.06));
+                let clear = math::norm(math::sub(pos, self.back_from)) > 0.05;
+                let back = [back[0], back[1], back[2] + if clear { 0.1 } else { 0.0 }];
                 let a = mover.toward(env, back, None, 0.5);
-                if math::norm(math::sub(back, pos)) < 0.02 || self.t_phase > 30 {
+                if (clear && math::norm(math::sub(back, pos)) < 0.02) || self.t_phase > 40 {
                     self.yaw = tool_grasp_yaw(env, &id);
-                    self.set(Phase::TApproach);
+                    // A frame left wedged high in the tube is pressed home from above.
+                    let home = tip[2] < stand[2] - 0.075 + 0.04;
+                    self.set(if home { Phase::TApproach } else { Phase::FPushAbove });
                 }
                 with_gripper(a, -1.0)
+            }
+            Phase::FPushAbove | Phase::FPush => {
+                let top = d.site_xpos(id.inter);
+                let base_z = stand[2] - 0.075;
+                // Pointing down with the finger axis along the arm (+y): a plain pitch from the
+                // insertion pose, with joint 7 well inside its range.
+                let down = down_yaw(std::f64::consts::FRAC_PI_2);
+                if self.phase == Phase::FPushAbove {
+                    let above = [top[0], top[1], top[2] + 0.05];
+                    let a = mover.toward(env, above, Some(&down), 0.8);
+                    if xy_dist(above, pos) < 0.004
+                        && (above[2] - pos[2]).abs() < 0.01
+                        && rot_dist(&down, &cur) < 0.08
+                        && mover.step_dist < 0.003
+                    {
+                        self.best = tip[2];
+                        self.stall = 0;
+                        self.set(Phase::FPush);
+                    }
+                    return with_gripper(a, 1.0);
+                }
+                // Closed fingers on the top of the post, pressing down.
+                let target = [top[0], top[1], pos[2] - 0.025];
+                let a = mover.toward(env, target, Some(&down), 0.4);
+                if tip[2] < self.best - 0.001 {
+                    self.best = tip[2];
+                    self.stall = 0;
+                } else {
+                    self.stall += 1;
+                }
+                if tip[2] < base_z + 0.03 || self.stall > 20 || self.t_phase > 80 {
+                    self.set(Phase::TApproach);
+                }
+                with_gripper(a, 1.0)
             }
             Phase::TApproach | Phase::TDescend | Phase::TClose => {
                 let t = d.body_xpos(id.tool);
@@ -441,87 +495,82 @@ impl Expert for ToolHangExpert {
                 }
                 with_gripper(a, 1.0)
             }
-            Phase::TTurn | Phase::TPre | Phase::TThread | Phase::TLower => {
+            Phase::TTurn | Phase::TPre | Phase::THook | Phase::TDrop | Phase::TSwing => {
                 let hang = d.site_xpos(id.hang);
                 let inter = d.site_xpos(id.inter);
                 let arm_vec = math::sub(hang, inter);
-                let len = math::norm(arm_vec);
-                let out = [arm_vec[0] / len, arm_vec[1] / len, 0.0];
-                let out = unit(out);
+                let out = unit([arm_vec[0], arm_vec[1], 0.0]);
                 let hole = d.site_xpos(id.hole1);
+                // Ring tilt: top leaning toward the post while hooking, straightened in TSwing.
                 let tilt = match self.phase {
-                    Phase::TTurn | Phase::TPre => 0.45,
-                    Phase::TThread => 0.45 * (1.0 - (self.t_phase as f64 / 25.0)).max(0.0),
-                    _ => 0.0,
+                    Phase::TSwing => {
+                        HOOK_TILT * (1.0 - self.t_phase as f64 / plan.swing as f64).max(0.0)
+                    }
+                    _ => HOOK_TILT,
                 };
-                // Hole axis along the arm, with the sign that has the gripper point forward.
-                let ga = tool_hanging(out, tilt);
-                let gb = tool_hanging(scale(out, -1.0), tilt);
-                let (ra, rb) = (carry(&ga, &tmat), carry(&gb, &tmat));
-                let (goal, r) = if ra[2] + ra[7] >= rb[2] + rb[7] { (ga, ra) } else { (gb, rb) };
+                let goal = tool_hanging(out, tilt);
+                let r = carry(&goal, &tmat);
                 let rerr = rot_dist(&goal, &tmat);
+                // A hole-centre goal `s` along the arm from its free end toward the post and `h`
+                // above its centre line.
+                let at = |s: f64, h: f64| {
+                    let p = math::sub(hang, scale(out, s));
+                    [p[0], p[1], p[2] + h]
+                };
+                // Centre of the ring's top bar pivot: past the stub, just above the arm.
+                let (st, ct) = tilt.sin_cos();
+                let top_s = HOOK_S + RING_R * HOOK_TILT.sin();
+                let (hole_goal, speed, ki) = match self.phase {
+                    Phase::TTurn => (at(-0.08, 0.05), 0.6, 0.0),
+                    Phase::TPre => (at(-0.02, HOOK_H), 0.4, 0.1),
+                    Phase::THook => (at(HOOK_S, HOOK_H), 0.15, 0.1),
+                    // Top bar onto the arm, then swing the handle under it about the top bar.
+                    _ => (at(top_s - RING_R * st, TOP_H - RING_R * ct), 0.15, 0.1),
+                };
+                let target = math::add(pos, math::sub(hole_goal, hole));
+                let target = if self.phase == Phase::TTurn {
+                    [target[0], target[1], target[2].max(1.02)]
+                } else {
+                    target
+                };
+                let mut m = MotionStyle { rot_speed: 0.3, ..plan.motion };
+                std::mem::swap(&mut mover.style, &mut m);
+                let a = mover.toward_i(env, target, Some(&r), speed, ki);
+                mover.style = m;
+                let err = math::norm(math::sub(hole_goal, hole));
+                let settled = mover.step_dist < 0.002;
                 match self.phase {
-                    Phase::TTurn | Phase::TPre => {
-                        // Turn at a staging point well clear of the frame, then come in.
-                        let (reach, up) =
-                            if self.phase == Phase::TTurn { (0.1, 0.04) } else { (0.035, 0.007) };
-                        let p0 = math::add(hang, scale(out, reach));
-                        let hole_goal = [p0[0], p0[1], hang[2] + up];
-                        let target = math::add(pos, math::sub(hole_goal, hole));
-                        let target = if self.phase == Phase::TTurn {
-                            [target[0], target[1], target[2].max(1.02)]
-                        } else {
-                            target
-                        };
-                        let mut m = MotionStyle { rot_speed: 0.3, ..plan.motion };
-                        std::mem::swap(&mut mover.style, &mut m);
-                        let a = mover.toward_i(
-                            env,
-                            target,
-                            Some(&r),
-                            0.6,
-                            if self.phase == Phase::TPre { 0.1 } else { 0.0 },
-                        );
-                        mover.style = m;
-                        let err = math::norm(math::sub(hole_goal, hole));
-                        if self.phase == Phase::TTurn && rerr < 0.1 {
-                            mover.reset_integral();
-                            self.set(Phase::TPre);
-                        } else if self.phase == Phase::TPre
-                            && err < 0.002
-                            && rerr < 0.05
-                            && mover.step_dist < 0.002
-                            && self.t_phase >= plan.pause
-                        {
-                            self.set(Phase::TThread);
-                        }
-                        with_gripper(a, 1.0)
+                    Phase::TTurn if rerr < 0.1 => {
+                        mover.reset_integral();
+                        self.set(Phase::TPre);
                     }
-                    Phase::TThread => {
-                        // Slide along the arm toward the post, ~half-way in.
-                        let p = math::sub(hang, scale(out, 0.045));
-                        let hole_goal = [p[0], p[1], hang[2] + 0.004];
-                        let target = math::add(pos, math::sub(hole_goal, hole));
-                        let a = mover.toward_i(env, target, Some(&r), 0.2, 0.1);
-                        if math::norm(math::sub(hole_goal, hole)) < 0.004 && self.t_phase > 25 {
-                            self.set(Phase::TLower);
-                        } else if self.t_phase > 80 {
-                            self.set(Phase::TPre);
-                        }
-                        with_gripper(a, 1.0)
+                    Phase::TPre
+                        if err < 0.002 && rerr < 0.05 && settled && self.t_phase >= plan.pause =>
+                    {
+                        self.set(Phase::THook)
                     }
-                    _ => {
-                        let p = math::sub(hang, scale(out, 0.045));
-                        let hole_goal = [p[0], p[1], hang[2] - 0.004];
-                        let target = math::add(pos, math::sub(hole_goal, hole));
-                        let a = mover.toward(env, target, Some(&r), 0.2);
-                        if self.t_phase > 10 {
-                            self.back_from = pos;
-                            self.set(Phase::TRelease);
-                        }
-                        with_gripper(a, 1.0)
+                    // Top bar past the stub (the hole at least ~3 mm in), bottom bar still clear of
+                    // the arm's end.
+                    Phase::THook
+                        if (err < 0.0025 && settled)
+                            || (self.t_phase > 80
+                                && math::dot(math::sub(hole, hang), out) < -0.0025) =>
+                    {
+                        self.set(Phase::TDrop)
                     }
+                    Phase::TDrop if (err < 0.002 && settled) || self.t_phase > 30 => {
+                        self.set(Phase::TSwing)
+                    }
+                    Phase::TSwing
+                        if self.t_phase > plan.swing
+                            && ((err < 0.003 && rerr < 0.08) || self.t_phase > plan.swing + 30) =>
+                    {
+                        self.back_from = pos;
+                        self.set(Phase::TRelease);
+                    }
+                    _ => {}
                 }
+                with_gripper(a, 1.0)
             }
             Phase::TRelease => {
                 let a = mover.toward(env, self.back_from, None, 0.3);
@@ -553,14 +602,17 @@ impl Expert for ToolHangExpert {
             Phase::FInsert => "f-insert",
             Phase::FRelease => "f-release",
             Phase::FBack => "f-back",
+            Phase::FPushAbove => "f-push-above",
+            Phase::FPush => "f-push",
             Phase::TApproach => "t-approach",
             Phase::TDescend => "t-descend",
             Phase::TClose => "t-close",
             Phase::TLift => "t-lift",
             Phase::TTurn => "t-turn",
             Phase::TPre => "t-pre",
-            Phase::TThread => "t-thread",
-            Phase::TLower => "t-lower",
+            Phase::THook => "t-hook",
+            Phase::TDrop => "t-drop",
+            Phase::TSwing => "t-swing",
             Phase::TRelease => "t-release",
             Phase::TBack => "t-back",
             Phase::Done => "done",

@@ -1,0 +1,113 @@
+//! `dgn bench learner`: the learner's update rates on Lift's dimensions (57-D state, 7-D action),
+//! measured exactly as a run performs them: critic steps (TD target with target smoothing and the
+//! 2-of-5 min, the summed ensemble loss, Adam, Polyak), actor steps (through the frozen critic,
+//! Adam, Polyak), and one DGN refit (deltas over the demos + 2 AdamW epochs). Batches are random;
+//! `tools/bench_torch_learner.py` times the same computation in PyTorch.
+
+use std::time::Instant;
+
+use dgn_core::dgn::{DataGuidedNoise, DgnConfig};
+use dgn_core::replay::Batch;
+use dgn_core::rng::{stream_rng, with_burn_rng, Stream};
+use dgn_core::td3::{Td3Agent, Td3Config};
+use dgn_core::{Preset, Trajectory};
+use rand::RngExt;
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LearnerBench {
+    pub preset: String,
+    pub threads: usize,
+    pub batch: usize,
+    pub critic_params: usize,
+    pub actor_params: usize,
+    pub critic_updates_per_s: f64,
+    pub actor_updates_per_s: f64,
+    /// One `rl_train` call (5 critic + 1 actor update): what two env steps cost in learning.
+    pub rl_train_ms: f64,
+    /// A DGN refit over `refit_pairs` demo pairs (2 epochs of batch 128).
+    pub refit_ms: f64,
+    pub refit_pairs: usize,
+    /// Batch-1 deterministic actor forward (the rollout path).
+    pub act_us: f64,
+}
+
+fn random_batch(n: usize, obs: usize, act: usize, k: u64) -> Batch {
+    let mut rng = stream_rng(0, Stream::Update, k);
+    let mut v = |m: usize| (0..m).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
+    Batch {
+        size: n,
+        obs: v(n * obs),
+        actions: v(n * act),
+        rewards: v(n),
+        bootstrap: vec![0.97; n],
+        next_obs: v(n * obs),
+    }
+}
+
+/// Times `iters` of each update after `warmup` untimed ones.
+pub fn bench_learner(preset: Preset, iters: usize, warmup: usize, threads: usize) -> LearnerBench {
+    use dgn_core::burn::module::Module;
+    let (obs, act) = (57, 7);
+    let nets = preset.nets(obs, act);
+    let device = dgn_core::burn::tensor::Device::flex().autodiff();
+    let cfg = Td3Config::default();
+    let mut agent = with_burn_rng(&device, 0, || Td3Agent::new(cfg.clone(), &nets, &device));
+    let batches: Vec<Batch> = (0..4).map(|k| random_batch(cfg.batch_size, obs, act, k)).collect();
+    let mut rng = stream_rng(0, Stream::Update, 99);
+    for i in 0..warmup {
+        agent.update_critic(&batches[i % 4], &mut rng);
+        agent.update_actor(&batches[i % 4], &mut rng);
+    }
+    let t0 = Instant::now();
+    for i in 0..iters {
+        agent.update_critic(&batches[i % 4], &mut rng);
+    }
+    let critic_s = t0.elapsed().as_secs_f64() / iters as f64;
+    let t0 = Instant::now();
+    for i in 0..iters {
+        agent.update_actor(&batches[i % 4], &mut rng);
+    }
+    let actor_s = t0.elapsed().as_secs_f64() / iters as f64;
+    let s1: Vec<f32> = batches[0].obs[..obs].to_vec();
+    let t0 = Instant::now();
+    for _ in 0..200 {
+        std::hint::black_box(agent.act_mean(&s1, 1));
+    }
+    let act_us = 1e6 * t0.elapsed().as_secs_f64() / 200.0;
+
+    // 50 demos of 57 steps ≈ the default Lift dataset (2830 pairs).
+    let demos: Vec<Trajectory> = (0..50)
+        .map(|k| {
+            let b = random_batch(57, obs, act, 100 + k);
+            let mut t = Trajectory::new(obs, act);
+            for i in 0..57 {
+                t.push(&b.obs[i * obs..(i + 1) * obs], &b.actions[i * act..(i + 1) * act], 0.0);
+            }
+            t
+        })
+        .collect();
+    let mut dgn = with_burn_rng(&device, 1, || {
+        DataGuidedNoise::new(DgnConfig::default(), &nets.cov, &nets.global_cov, &demos, &device)
+    });
+    let mut refit_rng = stream_rng(0, Stream::Refit, 0);
+    dgn.refit(agent.actor_eval(), &mut refit_rng);
+    let reps = 3;
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        dgn.refit(agent.actor_eval(), &mut refit_rng);
+    }
+    let refit_ms = 1e3 * t0.elapsed().as_secs_f64() / reps as f64;
+    LearnerBench {
+        preset: format!("{preset:?}").to_lowercase(),
+        threads,
+        batch: cfg.batch_size,
+        critic_params: agent.critic.num_params(),
+        actor_params: agent.actor.num_params(),
+        critic_updates_per_s: 1.0 / critic_s,
+        actor_updates_per_s: 1.0 / actor_s,
+        rl_train_ms: 1e3 * (5.0 * critic_s + actor_s),
+        refit_ms,
+        refit_pairs: dgn.pairs(),
+        act_us,
+    }
+}

@@ -1,0 +1,248 @@
+//! `dgn train`: resolves a run's config (an embedded or given TOML file plus command-line
+//! overrides), loads the demos, and runs `dgn_core::train::train` on the robosuite task.
+
+use std::path::{Path, PathBuf};
+
+use dgn_core::config::set_toml_key;
+use dgn_core::train::{EpisodeRow, EvalRow, Observer, Summary};
+use dgn_core::{Algo, TrainConfig};
+use envs::TaskKind;
+
+use crate::rl_env::{load_demos, TaskEnv};
+
+/// The shipped configs (`configs/`), by file stem.
+pub const CONFIGS: &[(&str, &str)] = &[
+    ("lift_dgn", include_str!("../configs/lift_dgn.toml")),
+    ("lift_dgn_cpu", include_str!("../configs/lift_dgn_cpu.toml")),
+    ("lift_rlpd", include_str!("../configs/lift_rlpd.toml")),
+    ("lift_rlpd_cpu", include_str!("../configs/lift_rlpd_cpu.toml")),
+    ("can_dgn", include_str!("../configs/can_dgn.toml")),
+    ("can_dgn_cpu", include_str!("../configs/can_dgn_cpu.toml")),
+    ("can_rlpd", include_str!("../configs/can_rlpd.toml")),
+    ("can_rlpd_cpu", include_str!("../configs/can_rlpd_cpu.toml")),
+    ("square_dgn", include_str!("../configs/square_dgn.toml")),
+    ("square_dgn_cpu", include_str!("../configs/square_dgn_cpu.toml")),
+    ("square_rlpd", include_str!("../configs/square_rlpd.toml")),
+    ("square_rlpd_cpu", include_str!("../configs/square_rlpd_cpu.toml")),
+    ("tool_hang_dgn", include_str!("../configs/tool_hang_dgn.toml")),
+    ("tool_hang_dgn_cpu", include_str!("../configs/tool_hang_dgn_cpu.toml")),
+    ("tool_hang_rlpd", include_str!("../configs/tool_hang_rlpd.toml")),
+    ("tool_hang_rlpd_cpu", include_str!("../configs/tool_hang_rlpd_cpu.toml")),
+];
+
+/// The shipped config for `task`, `algo` and `preset` (`paper` or `cpu`).
+pub fn shipped_config(task: TaskKind, algo: Algo, preset: &str) -> Result<&'static str, String> {
+    let stem = match preset {
+        "paper" => format!("{}_{}", task.name(), algo.name()),
+        "cpu" => format!("{}_{}_cpu", task.name(), algo.name()),
+        _ => return Err(format!("unknown preset {preset:?}; expected paper or cpu")),
+    };
+    CONFIGS.iter().find(|(s, _)| *s == stem).map(|(_, t)| *t).ok_or(format!("no config {stem}"))
+}
+
+/// Where a config comes from and what to change in it.
+#[derive(Debug, Clone, Default)]
+pub struct ConfigRequest {
+    /// A TOML file; otherwise the shipped one for task/algo/preset.
+    pub file: Option<PathBuf>,
+    pub task: Option<TaskKind>,
+    pub algo: Option<Algo>,
+    pub preset: Option<String>,
+    /// `(dotted key, value)` overrides, applied in order.
+    pub overrides: Vec<(String, String)>,
+}
+
+/// The resolved config. Errors name the file and the key.
+pub fn resolve_config(req: &ConfigRequest) -> Result<TrainConfig, String> {
+    let (origin, text) = match &req.file {
+        Some(f) => (
+            f.display().to_string(),
+            std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()))?,
+        ),
+        None => {
+            let task = req.task.unwrap_or(TaskKind::Lift);
+            let algo = req.algo.unwrap_or(Algo::Dgn);
+            let preset = req.preset.as_deref().unwrap_or("cpu");
+            let t = shipped_config(task, algo, preset)?;
+            (
+                format!(
+                    "configs/{}_{}{}.toml",
+                    task.name(),
+                    algo.name(),
+                    if preset == "cpu" { "_cpu" } else { "" }
+                ),
+                t.to_string(),
+            )
+        }
+    };
+    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| format!("{origin}: {e}"))?;
+    let mut overrides = req.overrides.clone();
+    if req.file.is_some() {
+        // Explicit --task/--algo/--preset change a given file too.
+        if let Some(t) = req.task {
+            overrides.insert(0, ("task".into(), format!("\"{}\"", t.name())));
+        }
+        if let Some(a) = req.algo {
+            overrides.insert(0, ("algo".into(), format!("\"{}\"", a.name())));
+        }
+        if let Some(p) = &req.preset {
+            overrides.insert(0, ("preset".into(), format!("\"{p}\"")));
+        }
+    }
+    for (k, v) in &overrides {
+        set_toml_key(&mut doc, k, v).map_err(|e| format!("override {k}={v}: {e}"))?;
+    }
+    let cfg: TrainConfig = toml::Value::Table(doc)
+        .try_into()
+        .map_err(|e: toml::de::Error| format!("{origin} (with overrides): {}", e.message()))?;
+    cfg.validate().map_err(|e| format!("{origin}: {e}"))?;
+    TaskKind::parse(&cfg.task).ok_or_else(|| {
+        format!("{origin}: `task` = {:?}; expected lift, can, square or tool_hang", cfg.task)
+    })?;
+    Ok(cfg)
+}
+
+/// The demos a config asks for (the default dataset when `demos.path` is empty).
+pub fn demos_for(cfg: &TrainConfig, progress: bool) -> Result<Vec<dgn_core::Trajectory>, String> {
+    let task = TaskKind::parse(&cfg.task).ok_or(format!("unknown task {:?}", cfg.task))?;
+    if cfg.demos.num == 0 {
+        return Ok(Vec::new());
+    }
+    let path = if cfg.demos.path.is_empty() {
+        crate::demos::default_dataset(task, progress)?
+    } else {
+        PathBuf::from(&cfg.demos.path)
+    };
+    let filter = (!cfg.demos.filter.is_empty()).then_some(cfg.demos.filter.as_str());
+    load_demos(&path, task, filter, cfg.demos.num)
+}
+
+/// Runs `cfg` into `out` (or continues it with `resume`).
+pub fn run(
+    cfg: &TrainConfig,
+    out: &Path,
+    resume: bool,
+    observer: &mut dyn Observer,
+) -> Result<Summary, String> {
+    let task = TaskKind::parse(&cfg.task).ok_or(format!("unknown task {:?}", cfg.task))?;
+    dgn_core::set_threads(cfg.threads);
+    let demos = demos_for(cfg, true)?;
+    let horizon = cfg.horizon;
+    let factory = move || TaskEnv::new(task, horizon);
+    dgn_core::train::train(cfg, &factory, &demos, out, resume, observer).map_err(|e| e.to_string())
+}
+
+/// A progress bar over env steps with the recent training success and the last evaluation.
+pub struct ProgressObserver {
+    bar: Option<indicatif::ProgressBar>,
+    last_eval: Option<EvalRow>,
+    recent: f64,
+    noise: &'static str,
+    /// Print each evaluation as a line.
+    pub print_evals: bool,
+}
+
+impl ProgressObserver {
+    pub fn new(show_bar: bool) -> Self {
+        let bar = show_bar.then(|| {
+            let b = indicatif::ProgressBar::new(0);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix} [{bar:30}] {pos}/{len} steps {per_sec} eta {eta} | {msg}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            b
+        });
+        Self { bar, last_eval: None, recent: 0.0, noise: "", print_evals: true }
+    }
+
+    fn refresh(&self) {
+        if let Some(b) = &self.bar {
+            let eval = self
+                .last_eval
+                .as_ref()
+                .map(|e| format!("eval {:.0}% @ {}", 100.0 * e.success_rate, e.step))
+                .unwrap_or_default();
+            b.set_message(format!(
+                "train success (last 10) {:.0}% | {} | {eval}",
+                100.0 * self.recent,
+                self.noise
+            ));
+        }
+    }
+
+    fn line(&self, s: String) {
+        match &self.bar {
+            Some(b) => b.println(s),
+            None => eprintln!("{s}"),
+        }
+    }
+}
+
+impl Observer for ProgressObserver {
+    fn started(&mut self, cfg: &TrainConfig, from_step: u64) {
+        if let Some(b) = &self.bar {
+            b.set_length(cfg.steps);
+            b.set_position(from_step);
+            b.set_prefix(format!("{} {} seed {}", cfg.task, cfg.algo.name(), cfg.seed));
+        }
+        if from_step > 0 {
+            self.line(format!("resuming at step {from_step}"));
+        }
+    }
+
+    fn warmup(&mut self, done: usize, total: usize) {
+        if let Some(b) = &self.bar {
+            b.set_message(format!("warm-up episode {done}/{total}"));
+        }
+    }
+
+    fn episode(&mut self, row: &EpisodeRow) {
+        self.recent = row.recent_success;
+        self.noise = match row.noise {
+            dgn_core::exploration::NoiseUsed::Dgn => "noise: DGN",
+            dgn_core::exploration::NoiseUsed::DgnShutOff => "noise: DGN off (0.1 N(0,I))",
+            dgn_core::exploration::NoiseUsed::Gaussian => "noise: 0.1 N(0,I)",
+        };
+        if let Some(b) = &self.bar {
+            b.set_position(row.step);
+        }
+        self.refresh();
+    }
+
+    fn eval(&mut self, row: &EvalRow) {
+        if self.print_evals {
+            self.line(format!(
+                "eval step {:>7}: success {:>5.1}% over {} episodes (mean length {:.0})",
+                row.step,
+                100.0 * row.success_rate,
+                row.episodes,
+                row.mean_length
+            ));
+        }
+        self.last_eval = Some(row.clone());
+        self.refresh();
+    }
+
+    fn checkpoint(&mut self, _step: u64, _dir: &Path) {}
+}
+
+impl Drop for ProgressObserver {
+    fn drop(&mut self) {
+        if let Some(b) = &self.bar {
+            b.finish();
+        }
+    }
+}
+
+/// `step,success_rate` pairs as a text chart, one line per evaluation.
+pub fn success_curve(evals: &[EvalRow]) -> String {
+    let mut s = String::from("   step  success\n");
+    for e in evals {
+        let bar = "#".repeat((e.success_rate * 40.0).round() as usize);
+        s += &format!("{:>7}  {:>5.1}%  {bar}\n", e.step, 100.0 * e.success_rate);
+    }
+    s
+}

@@ -1,0 +1,180 @@
+//! `dgn train` and the robosuite `Env` adapter: state composition, demo loading, the shipped
+//! configs, a tiny real Lift run through the CLI, and its error messages.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use dgn_core::{Algo, Env, TrainConfig};
+use dgn_rs::rl_env::{load_demos, state_keys, TaskEnv};
+use dgn_rs::train::{resolve_config, shipped_config, ConfigRequest};
+use envs::TaskKind;
+
+const DEMOS: &str = "tests/fixtures/robomimic/dgn_written_lift.hdf5";
+
+fn dgn() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dgn"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dgn-train-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Stacked state sizes of the official wrapper (digest §5): 57 / 69 / 69 / 159.
+#[test]
+fn policy_states_have_the_official_sizes_and_order() {
+    for (task, dim) in [
+        (TaskKind::Lift, 57),
+        (TaskKind::Can, 69),
+        (TaskKind::Square, 69),
+        (TaskKind::ToolHang, 159),
+    ] {
+        let mut env = TaskEnv::new(task, 10).unwrap();
+        assert_eq!((env.obs_dim(), env.action_dim()), (dim, 7), "{task}");
+        let s = env.reset(3);
+        assert_eq!(s.len(), dim);
+        let frame = dim / 3;
+        assert!(s[frame..].iter().all(|x| *x == 0.0), "{task}: older frames zero-padded");
+        let step = env.step(&[0.0; 7]);
+        assert_eq!(&step.obs[frame..2 * frame], &s[..frame], "{task}: newest frame first");
+    }
+    assert_eq!(state_keys(TaskKind::ToolHang)[0], "object");
+    assert_eq!(state_keys(TaskKind::Lift)[3], "object");
+}
+
+/// Demos stack their frames the way the env does: the first stacked state of a demo equals the
+/// env's reset state for that demo's recorded initial state (both start from the same obs).
+#[test]
+fn demos_load_as_stacked_trajectories() {
+    let demos = load_demos(Path::new(DEMOS), TaskKind::Lift, None, 3).unwrap();
+    assert_eq!(demos.len(), 3);
+    for d in &demos {
+        assert_eq!((d.obs_dim, d.action_dim), (57, 7));
+        assert!(d.success && d.truncated_at_first_reward().is_some());
+        assert!(d.obs_row(0)[19..].iter().all(|x| *x == 0.0));
+        assert_eq!(&d.obs_row(1)[19..38], &d.obs_row(0)[..19]);
+        assert!(d.actions.iter().all(|a| (-1.0..=1.0).contains(a)));
+    }
+    let two = load_demos(Path::new(DEMOS), TaskKind::Lift, Some("train"), 2).unwrap();
+    assert_eq!(two.len(), 2);
+    let e = load_demos(Path::new(DEMOS), TaskKind::Lift, None, 5).unwrap_err();
+    assert!(e.contains("asked for 5 demos but the selection has 3") && e.contains(DEMOS), "{e}");
+    let e = load_demos(Path::new(DEMOS), TaskKind::Can, None, 1).unwrap_err();
+    assert!(e.contains("names env \"Lift\"") && e.contains(DEMOS), "{e}");
+    let e = load_demos(Path::new("no/such.hdf5"), TaskKind::Lift, None, 1).unwrap_err();
+    assert!(e.contains("no/such.hdf5"), "{e}");
+}
+
+/// The shipped configs carry the official per-task values (digest §2.10 and the DGN README).
+#[test]
+fn shipped_configs_mirror_the_official_values() {
+    for (task, horizon, warmup) in [
+        (TaskKind::Lift, 200, 20),
+        (TaskKind::Can, 200, 40),
+        (TaskKind::Square, 300, 50),
+        (TaskKind::ToolHang, 900, 50),
+    ] {
+        for algo in [Algo::Dgn, Algo::Rlpd] {
+            for preset in ["paper", "cpu"] {
+                let c =
+                    TrainConfig::from_toml(shipped_config(task, algo, preset).unwrap()).unwrap();
+                assert_eq!((c.task.as_str(), c.algo), (task.name(), algo));
+                assert_eq!((c.horizon, c.warmup_episodes, c.demos.num), (horizon, warmup, 50));
+                assert_eq!(c.td3, Default::default());
+                assert_eq!(c.dgn, Default::default());
+                assert_eq!(c.exploration_std, 0.1);
+                if preset == "paper" {
+                    assert_eq!((c.steps, c.eval_every, c.eval_episodes), (400_000, 25_000, 100));
+                }
+                let file = format!("configs/{}", shipped_file(task, algo, preset));
+                assert_eq!(
+                    std::fs::read_to_string(&file).unwrap(),
+                    shipped_config(task, algo, preset).unwrap()
+                );
+            }
+        }
+    }
+}
+
+fn shipped_file(task: TaskKind, algo: Algo, preset: &str) -> String {
+    let suffix = if preset == "cpu" { "_cpu" } else { "" };
+    format!("{}_{}{suffix}.toml", task.name(), algo.name())
+}
+
+#[test]
+fn overrides_and_their_errors_name_the_key() {
+    let req = |o: &[(&str, &str)]| ConfigRequest {
+        overrides: o.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect(),
+        ..Default::default()
+    };
+    let c = resolve_config(&req(&[("td3.tau", "0.005"), ("dgn.update_every", "500")])).unwrap();
+    assert_eq!((c.td3.tau, c.dgn.update_every, c.task.as_str()), (0.005, 500, "lift"));
+    let e = resolve_config(&req(&[("td3.taux", "1")])).unwrap_err();
+    assert!(e.contains("taux") && e.contains("configs/lift_dgn_cpu.toml"), "{e}");
+    let e = resolve_config(&req(&[("task", "\"stack\"")])).unwrap_err();
+    assert!(e.contains("`task` = \"stack\""), "{e}");
+    let e = resolve_config(&req(&[("replay.gamma", "2")])).unwrap_err();
+    assert!(e.contains("`replay.gamma` must be in [0, 1]"), "{e}");
+}
+
+/// A real (tiny) Lift run through the CLI: small nets and budget, two fixture demos.
+#[test]
+fn dgn_train_runs_lift_end_to_end() {
+    let out = tmp("lift");
+    let o = dgn()
+        .args(["train", "--task", "lift", "--algo", "dgn", "--preset", "cpu", "--seed", "2"])
+        .args(["--steps", "60", "--eval-every", "30", "--eval-episodes", "2", "--threads", "1"])
+        .args(["--demos", DEMOS, "--num-demos", "2", "--quiet", "--out"])
+        .arg(&out)
+        .args(["--set", "warmup_episodes=1", "--set", "hidden=32", "--set", "td3.batch_size=32"])
+        .args(["--set", "horizon=30", "--set", "dgn.update_every=30"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let eval = std::fs::read_to_string(out.join("eval.csv")).unwrap();
+    let rows: Vec<&str> = eval.lines().collect();
+    assert!(rows[0].starts_with("step,success_rate,mean_return,episodes"));
+    let steps: Vec<&str> = rows[1..].iter().map(|r| r.split(',').next().unwrap()).collect();
+    assert_eq!(steps, vec!["0", "30", "60"]);
+    let train = std::fs::read_to_string(out.join("train.csv")).unwrap();
+    assert_eq!(train.lines().count(), 3, "{train}"); // header + two 30-step episodes
+    assert!(train.lines().nth(2).unwrap().contains(",dgn,"));
+    let cfg =
+        TrainConfig::from_toml(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
+    assert_eq!((cfg.steps, cfg.demos.num, cfg.hidden), (60, 2, 32));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("step  success"), "{stdout}");
+
+    // The same directory is refused without --resume; --resume of a finished run is a no-op
+    // that keeps the logs.
+    let again =
+        dgn().args(["train", "--quiet", "--steps", "60", "--out"]).arg(&out).output().unwrap();
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
+    let resumed = dgn().args(["train", "--quiet", "--resume"]).arg(&out).output().unwrap();
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert_eq!(std::fs::read_to_string(out.join("eval.csv")).unwrap(), eval);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn dgn_train_rejects_bad_arguments_clearly() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--set", "td3.tauu=1"], "tauu"),
+        (&["--set", "novalue"], "expected KEY=VALUE"),
+        (&["--demos", "missing.hdf5"], "--demos missing.hdf5: no such file"),
+        (&["--algo", "sac"], "unknown algorithm \"sac\""),
+        (&["--preset", "gpu"], "unknown preset \"gpu\""),
+        (&["--config", "nope.toml"], "nope.toml"),
+        (&["--resume", "/nonexistent-run"], "no config.toml"),
+    ];
+    for (args, want) in cases {
+        let o = dgn().arg("train").args(*args).arg("--quiet").output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
