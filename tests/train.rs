@@ -178,3 +178,38 @@ fn dgn_train_rejects_bad_arguments_clearly() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// The states the learners see in demos are the states the env produces: replaying a generated
+/// demo's actions from the same reset seed reproduces its stacked states and its success.
+#[test]
+fn demo_states_match_the_env_states_they_were_recorded_from() {
+    let file = tmp("demo-states").with_extension("hdf5");
+    dgn_rs::demos::generate(TaskKind::Lift, 2, dgn_rs::demos::DatasetStyle::Ph, 0, &file, false)
+        .unwrap();
+    let demos = load_demos(&file, TaskKind::Lift, None, 2).unwrap();
+    let mut env = TaskEnv::new(TaskKind::Lift, 200).unwrap();
+    for (k, d) in demos.iter().enumerate() {
+        // Lift's expert succeeds on every attempt, so demo k came from reset seed k.
+        let mut s = env.reset(k as u64);
+        let mut worst = 0f32;
+        let mut success = false;
+        for t in 0..d.len() {
+            for (a, b) in s.iter().zip(d.obs_row(t)) {
+                worst = worst.max((a - b).abs());
+            }
+            let step = env.step(d.action_row(t));
+            success |= step.success;
+            s = step.obs;
+            if step.terminated || step.truncated {
+                break;
+            }
+        }
+        println!("demo {k}: max |state − demo state| = {worst:.2e}");
+        // Recorded obs are robomimic's (kinematics recomputed after the step, as
+        // `dataset_states_to_obs.py` stores them); live obs are sampled right after the last
+        // substep's mj_step with that substep's starting kinematics: 2 ms of motion, ≤ ~1 mm.
+        assert!(worst < 2e-3, "demo {k}: states differ by {worst}");
+        assert!(success, "demo {k} replays to success");
+    }
+    let _ = std::fs::remove_file(&file);
+}
