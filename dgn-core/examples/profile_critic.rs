@@ -41,7 +41,8 @@ fn main() {
         let sd = Tensor::<2>::from_data(s.clone().into_data(), &dev);
         let ad = Tensor::<2>::from_data(a.clone().into_data(), &dev);
         let q = critic.forward(sd, ad);
-        let yd = Tensor::<1>::from_data(y.into_data(), &dev).unsqueeze::<2>().expand([members, 256]);
+        let yd =
+            Tensor::<1>::from_data(y.into_data(), &dev).unsqueeze::<2>().expand([members, 256]);
         let loss = (q - yd).square().sum_dim(0).mean();
         let _ = loss.clone().into_data();
         let t2 = Instant::now();
