@@ -144,14 +144,6 @@ pub fn load_demos(
             ));
         }
     }
-    if set.demos.len() < num {
-        return Err(format!(
-            "{}: {} demos{} available, {num} requested (demos.num)",
-            path.display(),
-            set.demos.len(),
-            filter.map(|f| format!(" in mask/{f}")).unwrap_or_default()
-        ));
-    }
     let keys = state_keys(task);
     let mut out = Vec::with_capacity(set.demos.len());
     for d in &set.demos {

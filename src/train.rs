@@ -30,13 +30,17 @@ pub const CONFIGS: &[(&str, &str)] = &[
     ("tool_hang_rlpd_cpu", include_str!("../configs/tool_hang_rlpd_cpu.toml")),
 ];
 
+/// The file stem of the shipped config for `task`, `algo` and `preset` (`paper` or `cpu`):
+/// `configs/<stem>.toml`.
+pub fn shipped_config_stem(task: TaskKind, algo: Algo, preset: &str) -> Result<String, String> {
+    let preset = dgn_core::Preset::parse(preset)?;
+    let suffix = if preset == dgn_core::Preset::Cpu { "_cpu" } else { "" };
+    Ok(format!("{}_{}{suffix}", task.name(), algo.name()))
+}
+
 /// The shipped config for `task`, `algo` and `preset` (`paper` or `cpu`).
 pub fn shipped_config(task: TaskKind, algo: Algo, preset: &str) -> Result<&'static str, String> {
-    let stem = match preset {
-        "paper" => format!("{}_{}", task.name(), algo.name()),
-        "cpu" => format!("{}_{}_cpu", task.name(), algo.name()),
-        _ => return Err(format!("unknown preset {preset:?}; expected paper or cpu")),
-    };
+    let stem = shipped_config_stem(task, algo, preset)?;
     CONFIGS.iter().find(|(s, _)| *s == stem).map(|(_, t)| *t).ok_or(format!("no config {stem}"))
 }
 
@@ -63,16 +67,8 @@ pub fn resolve_config(req: &ConfigRequest) -> Result<TrainConfig, String> {
             let task = req.task.unwrap_or(TaskKind::Lift);
             let algo = req.algo.unwrap_or(Algo::Dgn);
             let preset = req.preset.as_deref().unwrap_or("cpu");
-            let t = shipped_config(task, algo, preset)?;
-            (
-                format!(
-                    "configs/{}_{}{}.toml",
-                    task.name(),
-                    algo.name(),
-                    if preset == "cpu" { "_cpu" } else { "" }
-                ),
-                t.to_string(),
-            )
+            let origin = format!("configs/{}.toml", shipped_config_stem(task, algo, preset)?);
+            (origin, shipped_config(task, algo, preset)?.to_string())
         }
     };
     let mut doc: toml::Table = toml::from_str(&text).map_err(|e| format!("{origin}: {e}"))?;

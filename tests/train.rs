@@ -6,7 +6,7 @@ use std::process::Command;
 
 use dgn_core::{Algo, Env, TrainConfig};
 use dgn_rs::rl_env::{load_demos, state_keys, TaskEnv};
-use dgn_rs::train::{resolve_config, shipped_config, ConfigRequest};
+use dgn_rs::train::{resolve_config, shipped_config, shipped_config_stem, ConfigRequest};
 use envs::TaskKind;
 
 const DEMOS: &str = "tests/fixtures/robomimic/dgn_written_lift.hdf5";
@@ -87,7 +87,8 @@ fn shipped_configs_mirror_the_official_values() {
                 if preset == "paper" {
                     assert_eq!((c.steps, c.eval_every, c.eval_episodes), (400_000, 25_000, 100));
                 }
-                let file = format!("configs/{}", shipped_file(task, algo, preset));
+                let file =
+                    format!("configs/{}.toml", shipped_config_stem(task, algo, preset).unwrap());
                 assert_eq!(
                     std::fs::read_to_string(&file).unwrap(),
                     shipped_config(task, algo, preset).unwrap()
@@ -95,11 +96,6 @@ fn shipped_configs_mirror_the_official_values() {
             }
         }
     }
-}
-
-fn shipped_file(task: TaskKind, algo: Algo, preset: &str) -> String {
-    let suffix = if preset == "cpu" { "_cpu" } else { "" };
-    format!("{}_{}{suffix}.toml", task.name(), algo.name())
 }
 
 #[test]

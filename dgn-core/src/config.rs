@@ -54,6 +54,13 @@ pub enum Preset {
 }
 
 impl Preset {
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Cpu => "cpu",
+        }
+    }
+
     pub fn parse(s: &str) -> Result<Preset, String> {
         match s {
             "paper" => Ok(Preset::Paper),

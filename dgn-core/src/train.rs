@@ -299,14 +299,17 @@ pub fn train<F: EnvFactory>(
     let mut episode: Option<(Vec<f32>, Trajectory, f64)> = None;
     let mut ep_updates = (UpdateStats::default(), 0usize);
 
-    // 3. The loop over env steps.
-    while c.step < cfg.steps {
+    // 3. The loop over env steps (evaluating at step 0, every `eval_every`, and at the end).
+    loop {
         if c.step.is_multiple_of(cfg.eval_every) && c.eval_rows == c.step / cfg.eval_every {
             let row = evaluate(cfg, factory, &mut eval_envs, &agent, c.step)?;
             eval_csv.append(&row.csv())?;
             c.eval_rows += 1;
             observer.eval(&row);
             evals.push(row);
+        }
+        if c.step >= cfg.steps {
+            break;
         }
         if let Some(dgn) = dgn.as_mut() {
             if c.step.is_multiple_of(cfg.dgn.update_every) {
@@ -398,13 +401,6 @@ pub fn train<F: EnvFactory>(
             observer.checkpoint(c.step, &dir);
             last_ckpt = c.step;
         }
-    }
-    if c.step.is_multiple_of(cfg.eval_every) && c.eval_rows == c.step / cfg.eval_every {
-        let row = evaluate(cfg, factory, &mut eval_envs, &agent, c.step)?;
-        eval_csv.append(&row.csv())?;
-        c.eval_rows += 1;
-        observer.eval(&row);
-        evals.push(row);
     }
     Ok(Summary { evals, episodes: c.episode, steps: c.step })
 }

@@ -199,7 +199,7 @@ fn train(a: TrainArgs) -> CliResult {
                 "runs/{}_{}_{}_seed{}",
                 cfg.task,
                 cfg.algo.name(),
-                if cfg.preset == dgn_core::Preset::Cpu { "cpu" } else { "paper" },
+                cfg.preset.name(),
                 cfg.seed
             ))
         });
