@@ -12,7 +12,7 @@ the `paper` (1024) or `cpu` (256) width, and times, at batch 256 on Lift's dimen
 * a DGN refit: deltas over 2850 demo pairs, then 2 AdamW epochs of batch 128 on the Gaussian NLL.
 
 Usage (same thread count as the Rust run, never at the same time as it):
-    python tools/bench_torch_learner.py --preset cpu --threads 2 [--adam default|foreach|fused] [--json]
+    python tools/bench_torch_learner.py --preset cpu --threads 2 [--adam default|foreach|fused] [--target all|subset] [--json]
 """
 import argparse
 import json
@@ -30,8 +30,10 @@ class MultiLinear(nn.Module):
         self.weight = nn.Parameter(torch.empty(m, i, o).uniform_(-1 / math.sqrt(i), 1 / math.sqrt(i)))
         self.bias = nn.Parameter(torch.zeros(m, 1, 1))
 
-    def forward(self, x):  # [m, b, i]
-        return torch.baddbmm(self.bias, x, self.weight)
+    def forward(self, x, k=None):  # [m, b, i]; k: evaluate only members k
+        if k is None:
+            return torch.baddbmm(self.bias, x, self.weight)
+        return torch.baddbmm(self.bias[k], x, self.weight[k])
 
 
 class Critic(nn.Module):
@@ -43,11 +45,12 @@ class Critic(nn.Module):
         self.head = MultiLinear(m, h, 1)
         self.m = m
 
-    def forward(self, s, a):
-        x = torch.cat([s, a], 1).unsqueeze(0).expand(self.m, -1, -1)
+    def forward(self, s, a, k=None):
+        m = self.m if k is None else len(k)
+        x = torch.cat([s, a], 1).unsqueeze(0).expand(m, -1, -1)
         for lin, ln in zip(self.hidden, self.norms):
-            x = F.relu(ln(lin(x)))
-        return self.head(x).squeeze(-1)  # [m, b]
+            x = F.relu(ln(lin(x, k)))
+        return self.head(x, k).squeeze(-1)  # [m, b]
 
 
 def actor_net(i, h, o, layers=3):
@@ -88,6 +91,9 @@ def main():
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--iters", type=int, default=40)
     p.add_argument("--adam", choices=["default", "foreach", "fused"], default="foreach")
+    p.add_argument("--target", choices=["all", "subset"], default="all",
+                   help="TD target: evaluate all 5 target critics and index the drawn 2 (the "
+                        "official code), or evaluate only the drawn 2 (what dgn-core does)")
     p.add_argument("--json", action="store_true")
     a = p.parse_args()
     torch.set_num_threads(a.threads)
@@ -112,9 +118,12 @@ def main():
     def critic_step(s, act, r, s2):
         with torch.no_grad():
             a2 = (actor_t(s2) + (torch.randn(b, ad) * 0.1).clamp(-0.3, 0.3)).clamp(-lim, lim)
-            q2 = critic_t(s2, a2)
             k = torch.randperm(5)[:2]
-            y = r.squeeze(1) + 0.97 * q2[k].min(0).values
+            if a.target == "all":
+                q2 = critic_t(s2, a2)[k]
+            else:
+                q2 = critic_t(s2, a2, k)
+            y = r.squeeze(1) + 0.97 * q2.min(0).values
         q = critic(s, act)
         loss = ((q - y) ** 2).sum(0).mean()
         opt_c.zero_grad(set_to_none=True)
@@ -187,7 +196,7 @@ def main():
         refit()
     refit_ms = 1e3 * (time.perf_counter() - t0) / 3
     out = {
-        "framework": f"torch {torch.__version__}", "adam": a.adam, "preset": a.preset,
+        "framework": f"torch {torch.__version__}", "adam": a.adam, "target": a.target, "preset": a.preset,
         "threads": a.threads, "batch": b,
         "critic_updates_per_s": 1 / critic_s, "actor_updates_per_s": 1 / actor_s,
         "rl_train_ms": 1e3 * (5 * critic_s + actor_s), "refit_ms": refit_ms, "refit_pairs": n,
@@ -196,7 +205,7 @@ def main():
     if a.json:
         print(json.dumps(out))
     else:
-        print(f"torch {a.preset} ({a.threads} threads, Adam {a.adam}): critic {out['critic_updates_per_s']:.1f} "
+        print(f"torch {a.preset} ({a.threads} threads, Adam {a.adam}, target {a.target}): critic {out['critic_updates_per_s']:.1f} "
               f"updates/s, actor {out['actor_updates_per_s']:.1f} updates/s, rl_train {out['rl_train_ms']:.1f} ms, "
               f"DGN refit {refit_ms:.0f} ms over {n} pairs, batch-1 act {act_us:.0f} us")
 

@@ -48,8 +48,46 @@ pub fn threads(n: usize) -> usize {
     }
 }
 
+/// Keeps freed tensor buffers in the process heap instead of handing them back to the kernel.
+///
+/// Nearly every learner tensor (a `[5, 256, 256]` activation is 1.3 MB) is above glibc's
+/// default mmap and trim thresholds, so each op's output was mapped, page-faulted in and
+/// unmapped again: 27 % of a critic update was kernel time (`perf`). Raising the thresholds
+/// makes the cpu-preset `rl_train` 1.2–1.35× faster and the paper preset's 1.5× (see
+/// `docs/BENCHMARKS.md`); results are bit-identical. [`train::train`] and `dgn bench` call
+/// it; it is idempotent, a no-op off glibc, and returns whether glibc took all three settings.
+pub fn tune_allocator() -> bool {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // 32 MiB is where glibc's own dynamic mmap threshold would top out on 64-bit; setting
+        // any of the three turns that adjustment off, so all three are set.
+        const MIB: libc::c_int = 1 << 20;
+        // SAFETY: mallopt only changes allocator parameters; it is thread-safe in glibc.
+        unsafe {
+            libc::mallopt(libc::M_MMAP_THRESHOLD, 32 * MIB) == 1
+                && libc::mallopt(libc::M_TRIM_THRESHOLD, 1024 * MIB) == 1
+                && libc::mallopt(libc::M_TOP_PAD, 64 * MIB) == 1
+        }
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        false
+    }
+}
+
 /// Sizes the global rayon pool the tensor backend runs on. Only the first call in a process
 /// takes effect; returns whether this one did.
 pub fn set_threads(n: usize) -> bool {
     rayon::ThreadPoolBuilder::new().num_threads(threads(n)).build_global().is_ok()
+}
+
+#[cfg(test)]
+mod tests {
+    /// glibc accepts all three settings (`mallopt` returns 1 for each).
+    #[test]
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    fn glibc_takes_the_allocator_settings() {
+        assert!(super::tune_allocator());
+        assert!(super::tune_allocator(), "a second call is harmless");
+    }
 }

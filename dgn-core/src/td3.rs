@@ -175,15 +175,16 @@ impl Td3Agent {
         let n = b.size;
         let next = matrix(&b.next_obs, n, self.obs_dim, &self.plain);
         let noise = matrix(&self.smoothing_noise(rng, n), n, self.action_dim, &self.plain);
-        let a_next =
-            (self.actor_target.forward(next.clone()) + noise).clamp(-ACTION_LIMIT, ACTION_LIMIT);
-        let q_next = self.critic_target.forward(next, a_next); // [M, n]
         let subset = choose_subset(rng, self.critic_target.members(), self.cfg.target_subset);
         let idx = Tensor::<1, Int>::from_data(
             TensorData::new(subset, [self.cfg.target_subset]),
             &self.plain,
         );
-        let q_min = q_next.select(0, idx).min_dim(0).reshape([n]);
+        let a_next =
+            (self.actor_target.forward(next.clone()) + noise).clamp(-ACTION_LIMIT, ACTION_LIMIT);
+        // Only the drawn members are evaluated: [K, n].
+        let q_next = self.critic_target.select_members(idx).forward(next, a_next);
+        let q_min = q_next.min_dim(0).reshape([n]);
         vector(&b.rewards, &self.plain) + vector(&b.bootstrap, &self.plain) * q_min
     }
 

@@ -203,6 +203,7 @@ pub fn train<F: EnvFactory>(
     observer: &mut dyn Observer,
 ) -> Result<Summary, TrainError> {
     cfg.validate().map_err(TrainError::Config)?;
+    crate::tune_allocator();
     let mut env = factory.make().map_err(TrainError::Env)?;
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     if let Some(d) = demos.iter().find(|d| (d.obs_dim, d.action_dim) != (obs_dim, action_dim)) {

@@ -94,6 +94,9 @@ enum Bench {
         /// Tensor-backend threads (0 = all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Leave glibc's malloc thresholds at their defaults (to measure `tune_allocator`).
+        #[arg(long)]
+        default_malloc: bool,
         #[arg(long)]
         json: bool,
     },
@@ -237,7 +240,12 @@ fn main() -> ExitCode {
             dgn_rs::inspect::inspect(&file).map(|s| print!("{s}")).map_err(Into::into)
         }
         Command::Train(args) => train(*args),
-        Command::Bench { what: Bench::Learner { preset, iters, threads, json } } => {
+        Command::Bench {
+            what: Bench::Learner { preset, iters, threads, default_malloc, json },
+        } => {
+            if !default_malloc {
+                dgn_core::tune_allocator();
+            }
             bench_learner(preset, iters, threads, json)
         }
         Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {

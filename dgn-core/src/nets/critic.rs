@@ -4,7 +4,7 @@ use burn::config::Config;
 use burn::module::{Content, DisplaySettings, Module, ModuleDisplay, Param};
 use burn::nn::{Initializer, LayerNorm, LayerNormConfig};
 use burn::tensor::activation::relu;
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Int, Tensor};
 
 use super::torch_default_init;
 
@@ -61,6 +61,14 @@ impl EnsembleLinear {
         let [m, b, _] = x.dims();
         let [_, _, o] = self.weight.dims();
         x.matmul(self.weight.val()) + self.bias.val().expand([m, b, o])
+    }
+
+    /// The layers of members `idx` only, as a layer of their own.
+    pub fn select_members(&self, idx: Tensor<1, Int>) -> EnsembleLinear {
+        EnsembleLinear {
+            weight: Param::from_tensor(self.weight.val().select(0, idx.clone())),
+            bias: Param::from_tensor(self.bias.val().select(0, idx)),
+        }
     }
 
     /// `(members, d_input, d_output)`.
@@ -203,6 +211,17 @@ impl CriticEnsemble {
             x = relu(x);
         }
         self.head.forward(x).reshape([m, b])
+    }
+
+    /// Members `idx` as an ensemble of their own, LayerNorms still shared. The TD target's min
+    /// over 2 drawn target critics needs only those 2: the official code evaluates all 5 and
+    /// indexes (`critic.py:269-277`); the values are the same, at 2/5 of the matmuls.
+    pub fn select_members(&self, idx: Tensor<1, Int>) -> CriticEnsemble {
+        CriticEnsemble {
+            hidden: self.hidden.iter().map(|l| l.select_members(idx.clone())).collect(),
+            norms: self.norms.clone(),
+            head: self.head.select_members(idx),
+        }
     }
 
     /// Number of members.
@@ -392,5 +411,30 @@ CriticEnsemble {
             g.abs().sum_dim(2).sum_dim(1).reshape([5]).into_data().try_into_vec::<f32>().unwrap();
         assert!(per_member.iter().all(|v| *v > 0.0), "{per_member:?}");
         assert!(q.head.bias.grad(&grads).is_some());
+    }
+
+    /// A selected sub-ensemble gives exactly the selected members' rows of the full forward,
+    /// in the order drawn (the TD target relies on it).
+    #[test]
+    fn selected_members_match_the_full_ensemble() {
+        let d = dev();
+        d.seed(3);
+        let q = CriticEnsembleConfig::new(6, 2).with_hidden(32).init(&d);
+        let s = Tensor::<2>::random([9, 6], Distribution::Normal(0.0, 1.0), &d);
+        let a = Tensor::<2>::random([9, 2], Distribution::Uniform(-1.0, 1.0), &d);
+        let full = vec_of(q.forward(s.clone(), a.clone())); // [5, 9]
+        let idx = Tensor::<1, Int>::from_data(TensorData::new(vec![4i64, 1], [2]), &d);
+        let sub = q.select_members(idx);
+        assert_eq!(sub.members(), 2);
+        let part = vec_of(sub.forward(s, a)); // [2, 9]
+        for (row, member) in [4usize, 1].iter().enumerate() {
+            for i in 0..9 {
+                let (p, f) = (part[row * 9 + i], full[member * 9 + i]);
+                assert!(
+                    (p - f).abs() <= 1e-6 * f.abs().max(1.0),
+                    "member {member} row {i}: {p} vs {f}"
+                );
+            }
+        }
     }
 }
