@@ -33,15 +33,18 @@ def main():
         print(f"| {s} | " + " | ".join(cells) + " |")
     print()
     print(f"| run | last step | train episodes | train successes | first train success at | "
-          f"first eval ≥ {a.threshold:.0%} at | wall (s) |")
-    print("|---|---|---|---|---|---|---|")
+          f"first eval ≥ {a.threshold:.0%} at | wall then (s) | wall (s) |")
+    print("|---|---|---|---|---|---|---|---|")
     for r, n in zip(a.runs, names):
         t = trains[r]
         succ = [row for row in t if row["success"] == "1"]
         reach = next((e["step"] for e in evals[r] if float(e["success_rate"]) >= a.threshold), "not reached")
         last = t[-1] if t else {}
+        # The wall clock of the last training episode that ended before that evaluation.
+        before = [row for row in t if reach != "not reached" and int(row["step"]) <= int(reach)]
+        wall_then = before[-1]["wall_s"] if before else "—"
         print(f"| {n} | {last.get('step', 0)} | {len(t)} | {len(succ)} | "
-              f"{succ[0]['step'] if succ else '—'} | {reach} | {last.get('wall_s', '')} |")
+              f"{succ[0]['step'] if succ else '—'} | {reach} | {wall_then} | {last.get('wall_s', '')} |")
 
 
 if __name__ == "__main__":
