@@ -53,8 +53,8 @@ pub fn threads(n: usize) -> usize {
 /// Nearly every learner tensor (a `[5, 256, 256]` activation is 1.3 MB) is above glibc's
 /// default mmap and trim thresholds, so each op's output was mapped, page-faulted in and
 /// unmapped again: 27 % of a critic update was kernel time (`perf`). Raising the thresholds
-/// makes the cpu-preset `rl_train` 1.2–1.35× faster and the paper preset's 1.5× (see
-/// `docs/BENCHMARKS.md`); results are bit-identical. [`train::train`] and `dgn bench` call
+/// makes `rl_train` 1.2–1.35× faster at the cpu preset and 1.2× (default build) to 1.5×
+/// (`x86-v4`) at the paper preset (see `docs/BENCHMARKS.md`); results are bit-identical. [`train::train`] and `dgn bench` call
 /// it; it is idempotent, a no-op off glibc, and returns whether glibc took all three settings.
 pub fn tune_allocator() -> bool {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
