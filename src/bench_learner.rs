@@ -9,18 +9,25 @@ use std::time::Instant;
 use dgn_core::dgn::{DataGuidedNoise, DgnConfig};
 use dgn_core::replay::Batch;
 use dgn_core::rng::{stream_rng, with_burn_rng, Stream};
-use dgn_core::td3::{Td3Agent, Td3Config};
+use dgn_core::td3::{CriticPath, Td3Agent, Td3Config};
 use dgn_core::{Preset, Trajectory};
 use rand::RngExt;
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct LearnerBench {
+    pub framework: String,
     pub preset: String,
+    /// `fused` or `burn` (`td3.critic_path`).
+    pub critic_path: String,
     pub threads: usize,
     pub batch: usize,
     pub critic_params: usize,
     pub actor_params: usize,
     pub critic_updates_per_s: f64,
+    /// GEMM FLOPs of one critic update ([`critic_update_flop`]), in GFLOP.
+    pub critic_update_gflop: f64,
+    /// `critic_update_gflop × critic_updates_per_s`: the GEMM throughput the update sustains.
+    pub critic_gflop_per_s: f64,
     pub actor_updates_per_s: f64,
     /// One `rl_train` call (5 critic + 1 actor update): what two env steps cost in learning.
     pub rl_train_ms: f64,
@@ -44,13 +51,30 @@ fn random_batch(n: usize, obs: usize, act: usize, k: u64) -> Batch {
     }
 }
 
+/// Multiply-add FLOPs (2 per MAC) of the GEMMs in one critic update at batch `b`: the forward
+/// of `m` members, the backward (weight gradients everywhere, input gradients except at the
+/// first layer), and the TD target's forward of `k` target members. The per-member forward is
+/// `P = i·h + (L−1)·h² + h` MACs per row; element-wise work and the target actor are not counted.
+/// `tools/bench_torch_learner.py` counts the same.
+pub fn critic_update_flop(b: usize, i: usize, h: usize, layers: usize, m: usize, k: usize) -> f64 {
+    let p = (i * h + (layers - 1) * h * h + h) as f64;
+    let (b, m, k) = (b as f64, m as f64, k as f64);
+    2.0 * b * (m * p + m * (2.0 * p - (i * h) as f64) + k * p)
+}
+
 /// Times `iters` of each update after `warmup` untimed ones.
-pub fn bench_learner(preset: Preset, iters: usize, warmup: usize, threads: usize) -> LearnerBench {
+pub fn bench_learner(
+    preset: Preset,
+    critic_path: CriticPath,
+    iters: usize,
+    warmup: usize,
+    threads: usize,
+) -> LearnerBench {
     use dgn_core::burn::module::Module;
     let (obs, act) = (57, 7);
     let nets = preset.nets(obs, act);
     let device = dgn_core::burn::tensor::Device::flex().autodiff();
-    let cfg = Td3Config::default();
+    let cfg = Td3Config { critic_path, ..Td3Config::default() };
     let mut agent = with_burn_rng(&device, 0, || Td3Agent::new(cfg.clone(), &nets, &device));
     let batches: Vec<Batch> = (0..4).map(|k| random_batch(cfg.batch_size, obs, act, k)).collect();
     let mut rng = stream_rng(0, Stream::Update, 99);
@@ -97,11 +121,25 @@ pub fn bench_learner(preset: Preset, iters: usize, warmup: usize, threads: usize
         dgn.refit(agent.actor_eval(), &mut refit_rng);
     }
     let refit_ms = 1e3 * t0.elapsed().as_secs_f64() / reps as f64;
+    let c = &nets.critic;
+    let gflop = 1e-9
+        * critic_update_flop(
+            cfg.batch_size,
+            c.obs_dim + c.action_dim,
+            c.hidden,
+            c.num_layers,
+            c.members,
+            cfg.target_subset,
+        );
     LearnerBench {
+        framework: "burn 0.22.1 (flex)".into(),
         preset: format!("{preset:?}").to_lowercase(),
+        critic_path: format!("{critic_path:?}").to_lowercase(),
+        critic_update_gflop: gflop,
+        critic_gflop_per_s: gflop / critic_s,
         threads,
         batch: cfg.batch_size,
-        critic_params: agent.critic.num_params(),
+        critic_params: agent.critic_online().num_params(),
         actor_params: agent.actor.num_params(),
         critic_updates_per_s: 1.0 / critic_s,
         actor_updates_per_s: 1.0 / actor_s,

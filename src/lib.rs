@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_learner;
+pub mod bench_peak;
 pub mod demos;
 pub mod inspect;
 pub mod replay;

@@ -195,7 +195,12 @@ def main():
     for _ in range(3):
         refit()
     refit_ms = 1e3 * (time.perf_counter() - t0) / 3
+    # GEMM FLOPs of one critic update, counted as dgn-rs's `critic_update_flop` does.
+    i, layers, members, k = od + ad, 3, 5, 2
+    per = i * h + (layers - 1) * h * h + h
+    gflop = 2e-9 * b * (members * per + members * (2 * per - i * h) + k * per)
     out = {
+        "critic_update_gflop": gflop, "critic_gflop_per_s": gflop / critic_s,
         "framework": f"torch {torch.__version__}", "adam": a.adam, "target": a.target, "preset": a.preset,
         "threads": a.threads, "batch": b,
         "critic_updates_per_s": 1 / critic_s, "actor_updates_per_s": 1 / actor_s,

@@ -9,7 +9,7 @@
 //! | §3.2, `Σ_φ = A_φ A_φᵀ` from raw outputs, the Gaussian log-density | [`mvn`] |
 //! | §3.2, the covariance network | [`nets`] (`CovMlp`, `GlobalCov`) |
 //! | eq. 2, the NLL fit every 1000 steps; eq. 3's sampling; §3.4 shut-off | [`dgn`] |
-//! | the RLPD/TD3 base DGN modifies | [`td3`], [`replay`] |
+//! | the RLPD/TD3 base DGN modifies | [`td3`], [`replay`]; its critic's fast path [`fused`] |
 //! | the training loop, evaluation, checkpoints | [`train`] |
 //!
 //! * [`mvn`]: the multivariate normal `N(μ, L Lᵀ)` built from raw network outputs, with a
@@ -22,6 +22,7 @@ pub mod config;
 pub mod dgn;
 pub mod env;
 pub mod exploration;
+pub mod fused;
 pub mod mvn;
 pub mod nets;
 pub mod polyak;

@@ -561,11 +561,9 @@ fn save_checkpoint(
     let rec = |e: burn::store::RecordError| e.to_string();
     (|| -> Result<(), String> {
         agent.actor.clone().save_file(tmp.join("actor.bpk")).map_err(rec)?;
-        agent.critic.clone().save_file(tmp.join("critic.bpk")).map_err(rec)?;
         agent.actor_target.clone().save_file(tmp.join("actor_target.bpk")).map_err(rec)?;
-        agent.critic_target.clone().save_file(tmp.join("critic_target.bpk")).map_err(rec)?;
         agent.actor_opt.save(tmp.join("actor_optim.bpk")).map_err(rec)?;
-        agent.critic_opt.save(tmp.join("critic_optim.bpk")).map_err(rec)?;
+        agent.save_critic(&tmp)?;
         if let Some(d) = dgn {
             d.net.clone().save_file(tmp.join("cov.bpk")).map_err(rec)?;
             d.opt.save(tmp.join("cov_optim.bpk")).map_err(rec)?;
@@ -626,18 +624,13 @@ fn load_latest(
             .init(&plain)
             .try_load_record(load("actor_target.bpk")?)
             .map_err(|e| format!("actor_target.bpk: {e}"))?;
-        agent.critic_target = nets
-            .critic
-            .init(&plain)
-            .try_load_record(load("critic_target.bpk")?)
-            .map_err(|e| format!("critic_target.bpk: {e}"))?;
         let reload = |o: &mut burn::optim::ModuleOptimizer, f: &str| -> Result<(), String> {
             let old = std::mem::replace(o, burn::optim::AdamConfig::new().init());
             *o = old.load(dir.join(f)).map_err(|e| format!("{f}: {e}"))?;
             Ok(())
         };
         reload(&mut agent.actor_opt, "actor_optim.bpk")?;
-        reload(&mut agent.critic_opt, "critic_optim.bpk")?;
+        agent.load_critic_state(&dir, &nets.critic)?;
         agent.refresh_eval();
         let dgn = match cfg.algo {
             Algo::Dgn => {

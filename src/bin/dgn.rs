@@ -83,6 +83,14 @@ enum Bench {
         #[arg(long)]
         json: bool,
     },
+    /// The CPU's FP32 peak (a register FMA loop) and a 1024³ GEMM, for the learner's efficiency.
+    Peak {
+        /// Threads of the all-core figure (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Critic/actor updates per second and the DGN refit time at batch 256 on Lift's dimensions.
     Learner {
         /// paper (3x1024) or cpu (3x256).
@@ -97,9 +105,34 @@ enum Bench {
         /// Leave glibc's malloc thresholds at their defaults (to measure `tune_allocator`).
         #[arg(long)]
         default_malloc: bool,
+        /// The critic's implementation: fused (default) or burn (the reference path).
+        #[arg(long, default_value = "fused", value_parser = parse_critic_path)]
+        critic_path: dgn_core::td3::CriticPath,
         #[arg(long)]
         json: bool,
     },
+}
+
+fn bench_peak(threads: usize, json: bool) -> CliResult {
+    dgn_core::set_threads(threads);
+    let p = dgn_rs::bench_peak::bench_peak(dgn_core::threads(threads));
+    if json {
+        println!("{}", serde_json::to_string(&p)?);
+    } else {
+        println!(
+            "FP32 peak ({} FMA loop): {:.1} GFLOP/s on 1 thread, {:.1} on {} threads; 1024³ gemm on 1 thread {:.1} GFLOP/s",
+            p.isa, p.fma_gflop_per_s_1, p.fma_gflop_per_s_all, p.threads, p.gemm_1024_gflop_per_s_1
+        );
+    }
+    Ok(())
+}
+
+fn parse_critic_path(s: &str) -> Result<dgn_core::td3::CriticPath, String> {
+    match s {
+        "fused" => Ok(dgn_core::td3::CriticPath::Fused),
+        "burn" => Ok(dgn_core::td3::CriticPath::Burn),
+        _ => Err(format!("unknown critic path {s:?}: expected fused or burn")),
+    }
 }
 
 #[derive(clap::Args)]
@@ -241,13 +274,14 @@ fn main() -> ExitCode {
         }
         Command::Train(args) => train(*args),
         Command::Bench {
-            what: Bench::Learner { preset, iters, threads, default_malloc, json },
+            what: Bench::Learner { preset, iters, threads, default_malloc, critic_path, json },
         } => {
             if !default_malloc {
                 dgn_core::tune_allocator();
             }
-            bench_learner(preset, iters, threads, json)
+            bench_learner(preset, iters, threads, critic_path, json)
         }
+        Command::Bench { what: Bench::Peak { threads, json } } => bench_peak(threads, json),
         Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {
             bench_env(task, steps, reps, !skip_parked_contacts, json)
         }
@@ -308,21 +342,34 @@ fn replay(file: &std::path::Path, task: Option<TaskKind>, json: bool) -> CliResu
     Ok(())
 }
 
-fn bench_learner(preset: dgn_core::Preset, iters: usize, threads: usize, json: bool) -> CliResult {
+fn bench_learner(
+    preset: dgn_core::Preset,
+    iters: usize,
+    threads: usize,
+    critic_path: dgn_core::td3::CriticPath,
+    json: bool,
+) -> CliResult {
     if iters == 0 {
         return Err("--iters must be positive".into());
     }
     dgn_core::set_threads(threads);
     let threads = dgn_core::threads(threads);
-    let b = dgn_rs::bench_learner::bench_learner(preset, iters, (iters / 4).max(3), threads);
+    let b = dgn_rs::bench_learner::bench_learner(
+        preset,
+        critic_path,
+        iters,
+        (iters / 4).max(3),
+        threads,
+    );
     if json {
         println!("{}", serde_json::to_string(&b)?);
         return Ok(());
     }
     println!(
-        "{} preset ({} threads, batch {}): critic {:.1} updates/s ({} params), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
-        b.preset, b.threads, b.batch, b.critic_updates_per_s, b.critic_params, b.actor_updates_per_s,
-        b.actor_params, b.rl_train_ms, b.refit_ms, b.refit_pairs, b.act_us
+        "{} preset, {} critic ({} threads, batch {}): critic {:.1} updates/s ({} params, {:.1} GFLOP/s), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
+        b.preset, b.critic_path, b.threads, b.batch, b.critic_updates_per_s, b.critic_params,
+        b.critic_gflop_per_s, b.actor_updates_per_s, b.actor_params, b.rl_train_ms, b.refit_ms,
+        b.refit_pairs, b.act_us
     );
     Ok(())
 }

@@ -1,0 +1,142 @@
+//! Adam and the Polyak target update in one pass over flat parameter buffers.
+//!
+//! burn-optim runs Adam as ~12 tensor ops per parameter tensor and `polyak::soft_update` as 3
+//! more, each a pass over memory; here every element is read and written once. The arithmetic is
+//! burn's, op for op (`burn-optim-0.22.1/src/optim/adam.rs:147-205`), so the fused and the burn
+//! paths differ only where their gradients do:
+//!
+//! ```text
+//! m ← β₁ m + (1−β₁) g            v ← β₂ v + (1−β₂) g²          t ← t + 1
+//! θ ← θ − lr · m·(√(1−β₂ᵗ)/(1−β₁ᵗ)) / (√v + ε·√(1−β₂ᵗ))
+//! θ̄ ← (1−τ) θ̄ + τ θ                                           (`ibrl_utils.py:55-57`)
+//! ```
+
+use rayon::prelude::*;
+
+/// Elements per rayon task: 128 KiB of each buffer, large enough to amortise scheduling.
+const CHUNK: usize = 32 * 1024;
+
+/// Adam's constants; burn's defaults for the betas, the run's ε (`Td3Config::adam_eps`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdamHyper {
+    pub beta_1: f32,
+    pub beta_2: f32,
+    pub epsilon: f32,
+}
+
+impl AdamHyper {
+    /// burn's `AdamConfig` betas (0.9, 0.999) with the given ε.
+    pub fn with_epsilon(epsilon: f32) -> Self {
+        Self { beta_1: 0.9, beta_2: 0.999, epsilon }
+    }
+}
+
+/// Adam's moments and step count for one flat parameter vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdamState {
+    pub step: u64,
+    pub moment_1: Vec<f32>,
+    pub moment_2: Vec<f32>,
+}
+
+impl AdamState {
+    pub fn new(len: usize) -> Self {
+        Self { step: 0, moment_1: vec![0.0; len], moment_2: vec![0.0; len] }
+    }
+}
+
+/// One Adam step of `theta` along `grad`, then `target ← (1−τ) target + τ theta`; `tau = None`
+/// skips the target.
+pub fn adam_polyak_step(
+    hyper: AdamHyper,
+    lr: f64,
+    theta: &mut [f32],
+    grad: &[f32],
+    state: &mut AdamState,
+    target: Option<(&mut [f32], f64)>,
+) {
+    let n = theta.len();
+    assert!(grad.len() == n && state.moment_1.len() == n && state.moment_2.len() == n);
+    state.step += 1;
+    let t = state.step.min(i32::MAX as u64) as i32;
+    let AdamHyper { beta_1, beta_2, epsilon } = hyper;
+    let bc2_sqrt = (1.0 - beta_2.powi(t)).sqrt();
+    let factor = bc2_sqrt / (1.0 - beta_1.powi(t));
+    let eps = epsilon * bc2_sqrt;
+    let (f1, f2, lr) = (1.0 - beta_1, 1.0 - beta_2, lr as f32);
+    let adam = |th: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]| {
+        for (((th, g), m), v) in th.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+            *m = *m * beta_1 + *g * f1;
+            *v = *v * beta_2 + (*g * *g) * f2;
+            *th -= (*m * factor / (v.sqrt() + eps)) * lr;
+        }
+    };
+    let moments = state.moment_1.par_chunks_mut(CHUNK).zip(state.moment_2.par_chunks_mut(CHUNK));
+    let work = theta.par_chunks_mut(CHUNK).zip(grad.par_chunks(CHUNK)).zip(moments);
+    match target {
+        Some((target, tau)) => {
+            assert_eq!(target.len(), n);
+            let (keep, take) = ((1.0 - tau) as f32, tau as f32);
+            work.zip(target.par_chunks_mut(CHUNK)).for_each(|(((th, g), (m, v)), tg)| {
+                adam(th, g, m, v);
+                for (t, o) in tg.iter_mut().zip(th.iter()) {
+                    *t = *t * keep + *o * take;
+                }
+            });
+        }
+        None => work.for_each(|((th, g), (m, v))| adam(th, g, m, v)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::module::Param;
+    use burn::optim::{AdamConfig, GradientsParams};
+    use burn::tensor::{Device, Tensor, TensorData};
+
+    #[derive(burn::module::Module, Debug)]
+    struct One {
+        w: Param<Tensor<1>>,
+    }
+
+    /// Three steps with changing gradients equal burn's own Adam to the last bit, and the
+    /// target is the Polyak blend of the updated values.
+    #[test]
+    fn matches_burn_adam_bit_for_bit() {
+        let dev = Device::flex().autodiff();
+        let n = 70_001; // more than two rayon chunks
+        let init: Vec<f32> = (0..n).map(|i| ((i * 37 % 101) as f32 - 50.0) / 40.0).collect();
+        let mut module = One {
+            w: Param::from_tensor(Tensor::from_data(TensorData::new(init.clone(), [n]), &dev)),
+        };
+        let cfg = AdamConfig::new().with_epsilon(1e-8);
+        let mut opt = cfg.init();
+        let mut theta = init.clone();
+        let mut target = init.clone();
+        let mut state = AdamState::new(n);
+        for step in 0..3 {
+            let g: Vec<f32> =
+                (0..n).map(|i| ((i * 13 + step * 7) % 29) as f32 / 29.0 - 0.4).collect();
+            let gt = Tensor::<1>::from_data(TensorData::new(g.clone(), [n]), &dev);
+            let loss = (module.w.val() * gt.detach()).sum();
+            let grads = GradientsParams::from_grads(loss.backward(), &module);
+            module = opt.step(1e-3, module, grads);
+            let before = target.clone();
+            adam_polyak_step(
+                AdamHyper::with_epsilon(1e-8),
+                1e-3,
+                &mut theta,
+                &g,
+                &mut state,
+                Some((&mut target, 0.01)),
+            );
+            let burn_theta = module.w.val().into_data().try_into_vec::<f32>().unwrap();
+            assert_eq!(theta, burn_theta, "step {step}");
+            for i in (0..n).step_by(997) {
+                assert_eq!(target[i], before[i] * 0.99 + theta[i] * 0.01);
+            }
+        }
+        assert_eq!(state.step, 3);
+    }
+}
