@@ -9,7 +9,7 @@ use std::time::Instant;
 use dgn_core::dgn::{DataGuidedNoise, DgnConfig};
 use dgn_core::replay::Batch;
 use dgn_core::rng::{stream_rng, with_burn_rng, Stream};
-use dgn_core::td3::{CriticPath, Td3Agent, Td3Config};
+use dgn_core::td3::{Learner, Td3Agent, Td3Config};
 use dgn_core::{Preset, Trajectory};
 use rand::RngExt;
 
@@ -17,8 +17,8 @@ use rand::RngExt;
 pub struct LearnerBench {
     pub framework: String,
     pub preset: String,
-    /// `fused` or `burn` (`td3.critic_path`).
-    pub critic_path: String,
+    /// `fused` or `burn` (`td3.learner`).
+    pub learner: String,
     pub threads: usize,
     pub batch: usize,
     pub critic_params: usize,
@@ -65,7 +65,7 @@ pub fn critic_update_flop(b: usize, i: usize, h: usize, layers: usize, m: usize,
 /// Times `iters` of each update after `warmup` untimed ones.
 pub fn bench_learner(
     preset: Preset,
-    critic_path: CriticPath,
+    learner: Learner,
     iters: usize,
     warmup: usize,
     threads: usize,
@@ -74,7 +74,7 @@ pub fn bench_learner(
     let (obs, act) = (57, 7);
     let nets = preset.nets(obs, act);
     let device = dgn_core::burn::tensor::Device::flex().autodiff();
-    let cfg = Td3Config { critic_path, ..Td3Config::default() };
+    let cfg = Td3Config { learner, ..Td3Config::default() };
     let mut agent = with_burn_rng(&device, 0, || Td3Agent::new(cfg.clone(), &nets, &device));
     let batches: Vec<Batch> = (0..4).map(|k| random_batch(cfg.batch_size, obs, act, k)).collect();
     let mut rng = stream_rng(0, Stream::Update, 99);
@@ -134,13 +134,13 @@ pub fn bench_learner(
     LearnerBench {
         framework: "burn 0.22.1 (flex)".into(),
         preset: format!("{preset:?}").to_lowercase(),
-        critic_path: format!("{critic_path:?}").to_lowercase(),
+        learner: format!("{learner:?}").to_lowercase(),
         critic_update_gflop: gflop,
         critic_gflop_per_s: gflop / critic_s,
         threads,
         batch: cfg.batch_size,
         critic_params: agent.critic_online().num_params(),
-        actor_params: agent.actor.num_params(),
+        actor_params: agent.actor_online().num_params(),
         critic_updates_per_s: 1.0 / critic_s,
         actor_updates_per_s: 1.0 / actor_s,
         rl_train_ms: 1e3 * (5.0 * critic_s + actor_s),

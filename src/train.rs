@@ -132,6 +132,9 @@ pub fn run(
 pub struct ProgressObserver {
     bar: Option<indicatif::ProgressBar>,
     last_eval: Option<EvalRow>,
+    /// The first evaluation at ≥ 80 % success and the wall time since the start when it came.
+    first_80: Option<(u64, std::time::Duration)>,
+    started: std::time::Instant,
     recent: f64,
     noise: &'static str,
     /// Print each evaluation as a line.
@@ -144,14 +147,22 @@ impl ProgressObserver {
             let b = indicatif::ProgressBar::new(0);
             b.set_style(
                 indicatif::ProgressStyle::with_template(
-                    "{prefix} [{bar:30}] {pos}/{len} steps {per_sec} eta {eta} | {msg}",
+                    "{prefix} [{bar:30}] {pos}/{len} steps {per_sec} {elapsed_precise} eta {eta} | {msg}",
                 )
                 .expect("valid template")
                 .progress_chars("=> "),
             );
             b
         });
-        Self { bar, last_eval: None, recent: 0.0, noise: "", print_evals: true }
+        Self {
+            bar,
+            last_eval: None,
+            first_80: None,
+            started: std::time::Instant::now(),
+            recent: 0.0,
+            noise: "",
+            print_evals: true,
+        }
     }
 
     fn refresh(&self) {
@@ -161,8 +172,12 @@ impl ProgressObserver {
                 .as_ref()
                 .map(|e| format!("eval {:.0}% @ {}", 100.0 * e.success_rate, e.step))
                 .unwrap_or_default();
+            let first = self
+                .first_80
+                .map(|(step, t)| format!(" | first ≥ 80% @ {step} after {}", clock(t)))
+                .unwrap_or_default();
             b.set_message(format!(
-                "train success (last 10) {:.0}% | {} | {eval}",
+                "train success (last 10) {:.0}% | {} | {eval}{first}",
                 100.0 * self.recent,
                 self.noise
             ));
@@ -179,6 +194,7 @@ impl ProgressObserver {
 
 impl Observer for ProgressObserver {
     fn started(&mut self, cfg: &TrainConfig, from_step: u64) {
+        self.started = std::time::Instant::now();
         if let Some(b) = &self.bar {
             b.set_length(cfg.steps);
             b.set_position(from_step);
@@ -218,6 +234,15 @@ impl Observer for ProgressObserver {
                 row.mean_length
             ));
         }
+        if row.success_rate >= 0.8 && self.first_80.is_none() {
+            let t = self.started.elapsed();
+            self.first_80 = Some((row.step, t));
+            self.line(format!(
+                "first evaluation at ≥ 80% success: step {} after {}",
+                row.step,
+                clock(t)
+            ));
+        }
         self.last_eval = Some(row.clone());
         self.refresh();
     }
@@ -231,6 +256,12 @@ impl Drop for ProgressObserver {
             b.finish();
         }
     }
+}
+
+/// `h:mm:ss`.
+fn clock(t: std::time::Duration) -> String {
+    let s = t.as_secs();
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
 }
 
 /// `step,success_rate` pairs as a text chart, one line per evaluation.

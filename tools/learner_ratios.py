@@ -24,7 +24,7 @@ def main():
         if not line.startswith("{"):
             continue
         r = json.loads(line)
-        who = "torch" if r["framework"].startswith("torch") else f"burn-{r['critic_path']}"
+        who = "torch" if r["framework"].startswith("torch") else f"burn-{r['learner']}"
         runs[(r["preset"], r["threads"], who)].append(r)
     mean = lambda rs, k: statistics.mean(r[k] for r in rs)
     print("| preset, threads | critic updates/s: fused / burn ref / torch | **fused ÷ torch** | "

@@ -10,10 +10,10 @@ dgn=target/release/dgn
 for round in 1 2; do
   for threads in 1 2; do
     $dgn bench learner --preset cpu --threads $threads --iters 30 --json
-    $dgn bench learner --preset cpu --threads $threads --iters 30 --critic-path burn --json
+    $dgn bench learner --preset cpu --threads $threads --iters 30 --learner burn --json
     $py tools/bench_torch_learner.py --preset cpu --threads $threads --iters 30 --json
   done
 done
 $dgn bench learner --preset paper --threads 2 --iters 8 --json
-$dgn bench learner --preset paper --threads 2 --iters 8 --critic-path burn --json
+$dgn bench learner --preset paper --threads 2 --iters 8 --learner burn --json
 $py tools/bench_torch_learner.py --preset paper --threads 2 --iters 8 --json

@@ -24,9 +24,10 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
+use crate::fused::actor::FusedActor;
 use crate::fused::adam::AdamHyper;
 use crate::fused::{FusedCritic, Params};
-use crate::nets::{Actor, CriticEnsemble, CriticEnsembleConfig, NetsConfig};
+use crate::nets::{Actor, CriticEnsemble, NetsConfig};
 use crate::replay::{Batch, EpisodeReplay};
 use crate::rng::fill_normal;
 use crate::tensors::{host, matrix, scalar};
@@ -34,15 +35,16 @@ use crate::tensors::{host, matrix, scalar};
 /// Executed actions stay strictly inside `(−1, 1)` (`ibrl_utils.py:107-110`).
 pub const ACTION_LIMIT: f64 = 1.0 - 1e-6;
 
-/// Which implementation trains the critic ensemble. Both compute the same update; they differ
-/// at rounding level (tested in `fused::tests` and below).
+/// Which implementation trains the critic ensemble and the actor. Both compute the same updates;
+/// they differ at rounding level (tested in `fused::tests`, `fused::actor` and below).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum CriticPath {
-    /// Hand-written forward/backward, Adam and Polyak on flat buffers ([`crate::fused`]).
+pub enum Learner {
+    /// Hand-written forward/backward, Adam and Polyak on flat buffers ([`crate::fused`]). An
+    /// actor with dropout (IBRL's) stays on burn.
     #[default]
     Fused,
-    /// burn's autodiff and burn-optim's Adam on the [`CriticEnsemble`] module: the reference.
+    /// burn's autodiff and burn-optim's Adam on the modules: the reference.
     Burn,
 }
 
@@ -74,8 +76,8 @@ pub struct Td3Config {
     /// Fraction of each batch from the main replay; the rest comes from the frozen demo buffer
     /// (`mix_rl_rate`; 1 = no demo buffer).
     pub mix_rate: f64,
-    /// How the critic is trained: `"fused"` (fast) or `"burn"` (the reference).
-    pub critic_path: CriticPath,
+    /// How the critic and the actor are trained: `"fused"` (fast) or `"burn"` (the reference).
+    pub learner: Learner,
 }
 
 impl Default for Td3Config {
@@ -92,7 +94,7 @@ impl Default for Td3Config {
             smoothing_std: 0.1,
             smoothing_clip: 0.3,
             mix_rate: 0.5,
-            critic_path: CriticPath::Fused,
+            learner: Learner::Fused,
         }
     }
 }
@@ -106,7 +108,7 @@ pub struct UpdateStats {
     pub q_mean: f64,
 }
 
-/// The critic ensemble, its target and its optimiser, on one of the two [`CriticPath`]s.
+/// The critic ensemble, its target and its optimiser, on one of the two [`Learner`]s.
 #[allow(clippy::large_enum_variant)] // one per agent; the fused state is boxed for its buffers
 pub enum Critic {
     /// Online module on the autodiff device, target on its plain inner device.
@@ -118,21 +120,69 @@ pub enum Critic {
     Fused(Box<FusedCritic>),
 }
 
-/// Checkpoint files of the critic. The parameters are burn records on both paths; the Adam
-/// state is burn's record or the fused path's own file.
-const CRITIC_FILE: &str = "critic.bpk";
-const CRITIC_TARGET_FILE: &str = "critic_target.bpk";
-const BURN_OPTIM_FILE: &str = "critic_optim.bpk";
-const FUSED_ADAM_FILE: &str = "critic_adam.bin";
+/// The actor, its target and its optimiser, on one of the two [`Learner`]s.
+#[allow(clippy::large_enum_variant)]
+pub enum Policy {
+    /// Online module on the autodiff device, target on its plain inner device.
+    Burn {
+        online: Actor,
+        target: Actor,
+        opt: ModuleOptimizer,
+    },
+    Fused(Box<FusedActor>),
+}
+
+/// A checkpoint's files for one net: parameters as burn records on both learners, the Adam state
+/// as burn's record or the fused learner's own file.
+struct NetFiles {
+    online: &'static str,
+    target: &'static str,
+    burn_optim: &'static str,
+    fused_adam: &'static str,
+}
+
+const CRITIC_FILES: NetFiles = NetFiles {
+    online: "critic.bpk",
+    target: "critic_target.bpk",
+    burn_optim: "critic_optim.bpk",
+    fused_adam: "critic_adam.bin",
+};
+const ACTOR_FILES: NetFiles = NetFiles {
+    online: "actor.bpk",
+    target: "actor_target.bpk",
+    burn_optim: "actor_optim.bpk",
+    fused_adam: "actor_adam.bin",
+};
+
+impl NetFiles {
+    /// Refuses a checkpoint written by the other learner, naming the setting that reads it.
+    fn check(&self, dir: &Path, fused: bool) -> Result<(), String> {
+        let (want, other, name) = if fused {
+            (self.fused_adam, self.burn_optim, "burn")
+        } else {
+            (self.burn_optim, self.fused_adam, "fused")
+        };
+        if !dir.join(want).exists() && dir.join(other).exists() {
+            return Err(format!(
+                "{want} is missing: this checkpoint was trained with td3.learner = \"{name}\" \
+                 (its Adam state is {other}); resume it with --set td3.learner={name}"
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn record_err(file: &'static str) -> impl Fn(burn::store::RecordError) -> String {
+    move |e| format!("{file}: {e}")
+}
 
 /// The TD3/RLPD learner: online nets on an autodiff device, targets on its plain inner device.
 pub struct Td3Agent {
     pub cfg: Td3Config,
-    pub actor: Actor,
+    pub actor: Policy,
     pub critic: Critic,
-    pub actor_target: Actor,
-    pub actor_opt: ModuleOptimizer,
-    /// Detached copy of `actor` for rollouts and targets, refreshed after every actor step.
+    /// Plain-device copy of the online actor for rollouts and DGN's deltas, refreshed after
+    /// every actor step.
     actor_eval: Actor,
     device: Device,
     plain: Device,
@@ -159,31 +209,23 @@ impl Td3Agent {
         device: &Device,
     ) -> Self {
         let adam = AdamConfig::new().with_epsilon(cfg.adam_eps as f32);
+        let hyper = AdamHyper::with_epsilon(cfg.adam_eps as f32);
         let (obs_dim, action_dim) = actor.dims();
         let plain = device.clone().inner();
-        let critic = match cfg.critic_path {
-            CriticPath::Burn => {
-                Critic::Burn { target: critic.valid(), online: critic, opt: adam.init() }
-            }
-            CriticPath::Fused => {
-                let hyper = AdamHyper::with_epsilon(cfg.adam_eps as f32);
-                let fused = FusedCritic::from_modules(&critic, &critic, hyper)
-                    .expect("CriticEnsembleConfig builds a structure the fused path supports");
-                Critic::Fused(Box::new(fused))
-            }
+        let fused = cfg.learner == Learner::Fused;
+        let critic = if fused {
+            let f = FusedCritic::from_modules(&critic, &critic, hyper)
+                .expect("CriticEnsembleConfig builds a structure the fused learner supports");
+            Critic::Fused(Box::new(f))
+        } else {
+            Critic::Burn { target: critic.valid(), online: critic, opt: adam.init() }
         };
-        Self {
-            actor_target: actor.valid(),
-            actor_eval: actor.valid(),
-            actor,
-            critic,
-            actor_opt: adam.init(),
-            cfg,
-            device: device.clone(),
-            plain,
-            obs_dim,
-            action_dim,
-        }
+        let actor_eval = actor.valid();
+        let actor = match FusedActor::from_modules(&actor, &actor, hyper) {
+            Ok(f) if fused => Policy::Fused(Box::new(f)),
+            _ => Policy::Burn { target: actor.valid(), online: actor, opt: adam.init() },
+        };
+        Self { actor, critic, actor_eval, cfg, device: device.clone(), plain, obs_dim, action_dim }
     }
 
     pub fn device(&self) -> &Device {
@@ -201,9 +243,25 @@ impl Td3Agent {
         host(self.actor_eval.forward(matrix(obs, rows, self.obs_dim, &self.plain)))
     }
 
-    /// Rebuilds the detached actor copy after the online actor was replaced (checkpoint load).
+    /// Rebuilds the plain actor copy from the online actor (after a step or a checkpoint load).
     pub fn refresh_eval(&mut self) {
-        self.actor_eval = self.actor.valid();
+        self.actor_eval = self.actor_online();
+    }
+
+    /// The online actor as a module on the plain device (a copy on the fused learner).
+    pub fn actor_online(&self) -> Actor {
+        match &self.actor {
+            Policy::Burn { online, .. } => online.valid(),
+            Policy::Fused(f) => f.to_module(Params::Online, &self.plain),
+        }
+    }
+
+    /// The target actor as a module on the plain device (a copy on the fused learner).
+    pub fn actor_target(&self) -> Actor {
+        match &self.actor {
+            Policy::Burn { target, .. } => target.clone(),
+            Policy::Fused(f) => f.to_module(Params::Target, &self.plain),
+        }
     }
 
     /// The online critic as a module on the plain device (a copy on the fused path).
@@ -236,19 +294,27 @@ impl Td3Agent {
     /// official code evaluates all 5 and indexes; the values are the same, at 2/5 of the work.
     pub fn td_target(&mut self, b: &Batch, rng: &mut impl Rng) -> Vec<f32> {
         let n = b.size;
-        let next = matrix(&b.next_obs, n, self.obs_dim, &self.plain);
-        let noise = matrix(&self.smoothing_noise(rng, n), n, self.action_dim, &self.plain);
+        let noise = self.smoothing_noise(rng, n);
         let subset = choose_subset(rng, self.critic.members(), self.cfg.target_subset);
-        let a_next =
-            (self.actor_target.forward(next.clone()) + noise).clamp(-ACTION_LIMIT, ACTION_LIMIT);
+        let mu_next = match &mut self.actor {
+            Policy::Burn { target, .. } => {
+                host(target.forward(matrix(&b.next_obs, n, self.obs_dim, &self.plain)))
+            }
+            Policy::Fused(f) => f.forward(Params::Target, &b.next_obs, n),
+        };
+        let lim = ACTION_LIMIT as f32;
+        let a_next: Vec<f32> =
+            mu_next.iter().zip(&noise).map(|(m, z)| (m + z).clamp(-lim, lim)).collect();
         let q_next = match &mut self.critic {
             Critic::Burn { target, .. } => {
                 let k = subset.len();
                 let idx = Tensor::<1, Int>::from_data(TensorData::new(subset, [k]), &self.plain);
+                let next = matrix(&b.next_obs, n, self.obs_dim, &self.plain);
+                let a_next = matrix(&a_next, n, self.action_dim, &self.plain);
                 host(target.select_members(idx).forward(next, a_next))
             }
             Critic::Fused(f) => {
-                let x = concat_rows(&b.next_obs, self.obs_dim, &host(a_next), self.action_dim);
+                let x = concat_rows(&b.next_obs, self.obs_dim, &a_next, self.action_dim);
                 let members: Vec<usize> = subset.iter().map(|&k| k as usize).collect();
                 f.q_values(Params::Target, &members, &x, n)
             }
@@ -296,36 +362,56 @@ impl Td3Agent {
     /// so only the actor gets gradients.
     pub fn update_actor(&mut self, b: &Batch, rng: &mut impl Rng) -> f64 {
         let n = b.size;
-        let obs = matrix(&b.obs, n, self.obs_dim, &self.device);
-        let noise = matrix(&self.smoothing_noise(rng, n), n, self.action_dim, &self.device);
-        let a = self.actor.forward(obs.clone()) + noise;
-        let (loss_value, grads) = match &mut self.critic {
-            Critic::Burn { online, .. } => {
-                // Straight-through clamp: the forward value is clamped, the gradient passes
-                // unchanged.
-                let a = a.clone() + (a.clone().clamp(-ACTION_LIMIT, ACTION_LIMIT) - a).detach();
-                let loss = -online.valid().forward(obs, a).min_dim(0).mean();
-                (scalar(loss.clone().detach()), loss.backward())
+        let noise = self.smoothing_noise(rng, n);
+        let (lr, tau, lim) = (self.cfg.actor_lr, self.cfg.tau, ACTION_LIMIT as f32);
+        // The critic's ∂L/∂a at the clamped actions; the straight-through clamp passes it to the
+        // unclamped ones (fused critic only).
+        let critic_grad = |critic: &mut Critic, a: &[f32]| -> (f64, Vec<f32>) {
+            let Critic::Fused(c) = critic else {
+                unreachable!("burn critic is differentiated by burn")
+            };
+            let clamped: Vec<f32> = a.iter().map(|v| v.clamp(-lim, lim)).collect();
+            let x = concat_rows(&b.obs, self.obs_dim, &clamped, self.action_dim);
+            c.min_q_loss_and_input_grad(&x, n, self.obs_dim)
+        };
+        let loss = match &mut self.actor {
+            Policy::Fused(f) => {
+                let mu = f.forward(Params::Online, &b.obs, n);
+                let a: Vec<f32> = mu.iter().zip(&noise).map(|(m, z)| m + z).collect();
+                let (loss, da) = critic_grad(&mut self.critic, &a);
+                f.step(&b.obs, &da, lr, tau);
+                loss
             }
-            Critic::Fused(f) => {
-                // The critic gives ∂L/∂a at the clamped actions; the straight-through clamp
-                // passes it to the unclamped ones, and `Σ a·∂L/∂a` carries it into the actor.
-                let lim = ACTION_LIMIT as f32;
-                let clamped: Vec<f32> =
-                    host(a.clone()).iter().map(|v| v.clamp(-lim, lim)).collect();
-                let x = concat_rows(&b.obs, self.obs_dim, &clamped, self.action_dim);
-                let (loss, da) = f.min_q_loss_and_input_grad(&x, n, self.obs_dim);
-                let da = matrix(&da, n, self.action_dim, &self.device);
-                (loss, (a * da).sum().backward())
+            Policy::Burn { online, target, opt } => {
+                let obs = matrix(&b.obs, n, self.obs_dim, &self.device);
+                let a =
+                    online.forward(obs.clone()) + matrix(&noise, n, self.action_dim, &self.device);
+                let (loss, grads) = match &mut self.critic {
+                    Critic::Burn { online: q, .. } => {
+                        // Straight-through clamp: the forward value is clamped, the gradient
+                        // passes unchanged.
+                        let a =
+                            a.clone() + (a.clone().clamp(-ACTION_LIMIT, ACTION_LIMIT) - a).detach();
+                        let loss = -q.valid().forward(obs, a).min_dim(0).mean();
+                        (scalar(loss.clone().detach()), loss.backward())
+                    }
+                    critic => {
+                        // `Σ a·∂L/∂a` carries the critic's gradient into the actor.
+                        let (loss, da) = critic_grad(critic, &host(a.clone()));
+                        let da = matrix(&da, n, self.action_dim, &self.device);
+                        (loss, (a * da).sum().backward())
+                    }
+                };
+                let grads = GradientsParams::from_grads(grads, &*online);
+                let stepped = opt.step(lr, std::mem::replace(online, target.clone()), grads);
+                *online = stepped;
+                let old = std::mem::replace(target, online.valid());
+                *target = crate::polyak::soft_update(old, &*online, tau);
+                loss
             }
         };
-        let grads = GradientsParams::from_grads(grads, &self.actor);
-        let actor = std::mem::replace(&mut self.actor, self.actor_eval.clone());
-        self.actor = self.actor_opt.step(self.cfg.actor_lr, actor, grads);
-        self.actor_eval = self.actor.valid();
-        let target = std::mem::replace(&mut self.actor_target, self.actor_eval.clone());
-        self.actor_target = crate::polyak::soft_update(target, &self.actor, self.cfg.tau);
-        loss_value
+        self.refresh_eval();
+        loss
     }
 
     /// One `rl_train` call: `num_critic_update` critic steps on fresh mixed batches, then one
@@ -349,64 +435,76 @@ impl Td3Agent {
         stats
     }
 
-    /// Writes the critic's parameters and Adam state into checkpoint directory `dir`.
-    pub fn save_critic(&self, dir: &Path) -> Result<(), String> {
-        let rec = |f: &'static str| move |e: burn::store::RecordError| format!("{f}: {e}");
-        self.critic_online().save_file(dir.join(CRITIC_FILE)).map_err(rec(CRITIC_FILE))?;
-        self.critic_target()
-            .save_file(dir.join(CRITIC_TARGET_FILE))
-            .map_err(rec(CRITIC_TARGET_FILE))?;
+    /// Writes the actor's and the critic's parameters, targets and Adam states into checkpoint
+    /// directory `dir` (the file names are in `ACTOR_FILES` and `CRITIC_FILES`).
+    pub fn save_nets(&self, dir: &Path) -> Result<(), String> {
+        let (a, c) = (&ACTOR_FILES, &CRITIC_FILES);
+        self.actor_online().save_file(dir.join(a.online)).map_err(record_err(a.online))?;
+        self.actor_target().save_file(dir.join(a.target)).map_err(record_err(a.target))?;
+        self.critic_online().save_file(dir.join(c.online)).map_err(record_err(c.online))?;
+        self.critic_target().save_file(dir.join(c.target)).map_err(record_err(c.target))?;
+        let io = |f: &'static str| move |e: std::io::Error| format!("{f}: {e}");
+        match &self.actor {
+            Policy::Burn { opt, .. } => {
+                opt.save(dir.join(a.burn_optim)).map_err(record_err(a.burn_optim))?
+            }
+            Policy::Fused(f) => f.save_adam(&dir.join(a.fused_adam)).map_err(io(a.fused_adam))?,
+        }
         match &self.critic {
             Critic::Burn { opt, .. } => {
-                opt.save(dir.join(BURN_OPTIM_FILE)).map_err(rec(BURN_OPTIM_FILE))
+                opt.save(dir.join(c.burn_optim)).map_err(record_err(c.burn_optim))
             }
-            Critic::Fused(f) => f
-                .save_adam(&dir.join(FUSED_ADAM_FILE))
-                .map_err(|e| format!("{FUSED_ADAM_FILE}: {e}")),
+            Critic::Fused(f) => f.save_adam(&dir.join(c.fused_adam)).map_err(io(c.fused_adam)),
         }
     }
 
-    /// Loads what [`save_critic`](Self::save_critic) wrote (the online critic is `critic.bpk`,
-    /// passed to [`from_parts`](Self::from_parts) by the caller): the target and the Adam state.
-    /// A checkpoint of the other [`CriticPath`] is refused with the setting that reads it.
-    pub fn load_critic_state(
-        &mut self,
-        dir: &Path,
-        cfg: &CriticEnsembleConfig,
-    ) -> Result<(), String> {
-        let target = cfg
-            .init(&self.plain)
-            .try_load_record(
-                ModuleRecord::load(dir.join(CRITIC_TARGET_FILE))
-                    .map_err(|e| format!("{CRITIC_TARGET_FILE}: {e}"))?,
-            )
-            .map_err(|e| format!("{CRITIC_TARGET_FILE}: {e}"))?;
-        let other = |file: &str, path: &str| {
-            format!(
-                "{file} is missing: this checkpoint's critic was trained with td3.critic_path = \
-                 \"{path}\" (its Adam state is in {}); resume it with --set td3.critic_path={path}",
-                if path == "burn" { BURN_OPTIM_FILE } else { FUSED_ADAM_FILE }
-            )
+    /// Loads what [`save_nets`](Self::save_nets) wrote besides the online nets (`actor.bpk` and
+    /// `critic.bpk`, which the caller passes to [`from_parts`](Self::from_parts)): the targets
+    /// and the Adam states. A checkpoint of the other [`Learner`] is refused with the setting
+    /// that reads it.
+    pub fn load_nets_state(&mut self, dir: &Path, nets: &NetsConfig) -> Result<(), String> {
+        let load = |f: &'static str| ModuleRecord::load(dir.join(f)).map_err(record_err(f));
+        let reload = |opt: &mut ModuleOptimizer, f: &'static str| -> Result<(), String> {
+            let old = std::mem::replace(opt, AdamConfig::new().init());
+            *opt = old.load(dir.join(f)).map_err(record_err(f))?;
+            Ok(())
         };
-        match &mut self.critic {
-            Critic::Burn { target: t, opt, .. } => {
-                if !dir.join(BURN_OPTIM_FILE).exists() && dir.join(FUSED_ADAM_FILE).exists() {
-                    return Err(other(BURN_OPTIM_FILE, "fused"));
-                }
-                *t = target;
-                let old = std::mem::replace(opt, AdamConfig::new().init());
-                *opt = old
-                    .load(dir.join(BURN_OPTIM_FILE))
-                    .map_err(|e| format!("{BURN_OPTIM_FILE}: {e}"))?;
+        let (a, c) = (&ACTOR_FILES, &CRITIC_FILES);
+        let actor_target = nets
+            .actor
+            .init(&self.plain)
+            .try_load_record(load(a.target)?)
+            .map_err(record_err(a.target))?;
+        match &mut self.actor {
+            Policy::Burn { target, opt, .. } => {
+                a.check(dir, false)?;
+                *target = actor_target;
+                reload(opt, a.burn_optim)?;
             }
-            Critic::Fused(f) => {
-                if !dir.join(FUSED_ADAM_FILE).exists() && dir.join(BURN_OPTIM_FILE).exists() {
-                    return Err(other(FUSED_ADAM_FILE, "burn"));
-                }
-                f.set_target(&target)?;
-                f.load_adam(&dir.join(FUSED_ADAM_FILE))?;
+            Policy::Fused(f) => {
+                a.check(dir, true)?;
+                f.set_target(&actor_target)?;
+                f.load_adam(&dir.join(a.fused_adam))?;
             }
         }
+        let critic_target = nets
+            .critic
+            .init(&self.plain)
+            .try_load_record(load(c.target)?)
+            .map_err(record_err(c.target))?;
+        match &mut self.critic {
+            Critic::Burn { target, opt, .. } => {
+                c.check(dir, false)?;
+                *target = critic_target;
+                reload(opt, c.burn_optim)?;
+            }
+            Critic::Fused(f) => {
+                c.check(dir, true)?;
+                f.set_target(&critic_target)?;
+                f.load_adam(&dir.join(c.fused_adam))?;
+            }
+        }
+        self.refresh_eval();
         Ok(())
     }
 }
@@ -490,7 +588,7 @@ mod tests {
         assert!(noise.iter().all(|x| x.abs() <= 0.3 + 1e-7));
         let plain = Device::flex();
         let next = matrix(&b.next_obs, 16, 4, &plain);
-        let a = (ag.actor_target.forward(next.clone()) + matrix(&noise, 16, 2, &plain))
+        let a = (ag.actor_target().forward(next.clone()) + matrix(&noise, 16, 2, &plain))
             .clamp(-ACTION_LIMIT, ACTION_LIMIT);
         let q = host(ag.critic_target().forward(next, a)); // [5, 16]
         let mut differs_from_min5 = false;
@@ -560,10 +658,12 @@ mod tests {
     /// of rounding, which is
     /// why this test uses the official rates.
     #[test]
-    fn fused_and_burn_critic_paths_agree_over_300_updates() {
+    fn fused_and_burn_learners_agree_over_300_updates() {
         const TOL: f64 = 2e-4;
-        let mk = |critic_path| agent_with(Td3Config { critic_path, ..Default::default() });
-        let (mut fused, mut burn) = (mk(CriticPath::Fused), mk(CriticPath::Burn));
+        let mk = |learner| agent_with(Td3Config { learner, ..Default::default() });
+        let (mut fused, mut burn) = (mk(Learner::Fused), mk(Learner::Burn));
+        assert!(matches!((&fused.actor, &fused.critic), (Policy::Fused(_), Critic::Fused(_))));
+        assert!(matches!((&burn.actor, &burn.critic), (Policy::Burn { .. }, Critic::Burn { .. })));
         let batches: Vec<Batch> = (0..4).map(|k| batch_k(64, k)).collect();
         let (mut rf, mut rb) = (stream_rng(3, Stream::Update, 0), stream_rng(3, Stream::Update, 0));
         let (mut worst_c, mut worst_a) = (0f64, 0f64);
@@ -585,5 +685,43 @@ mod tests {
         }
         assert!(worst_c <= TOL && worst_a <= TOL, "critic {worst_c:.2e}, actor {worst_a:.2e}");
         assert!(last < 0.5 * first, "the critics learned: {first} → {last}");
+    }
+
+    /// A checkpoint keeps its learner's Adam state; the other learner refuses it by name instead
+    /// of silently restarting Adam.
+    #[test]
+    fn checkpoints_of_the_other_learner_are_refused_by_name() {
+        let dir = std::env::temp_dir().join(format!("dgn-td3-learner-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut nets = NetsConfig::cpu(4, 2);
+        nets.actor.hidden = 16;
+        nets.critic.hidden = 16;
+        let burn = agent_with(Td3Config { learner: Learner::Burn, ..Default::default() });
+        burn.save_nets(&dir).unwrap();
+        let mut fused = agent();
+        let err = fused.load_nets_state(&dir, &nets).unwrap_err();
+        assert!(
+            err.contains("actor_adam.bin is missing") && err.contains("td3.learner=burn"),
+            "{err}"
+        );
+        let mut back = agent_with(Td3Config { learner: Learner::Burn, ..Default::default() });
+        back.load_nets_state(&dir, &nets).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        std::fs::create_dir_all(&dir).unwrap();
+        fused.save_nets(&dir).unwrap();
+        let err = back.load_nets_state(&dir, &nets).unwrap_err();
+        assert!(
+            err.contains("actor_optim.bpk is missing") && err.contains("td3.learner=fused"),
+            "{err}"
+        );
+        let mut again = agent();
+        again.load_nets_state(&dir, &nets).unwrap();
+        let values = |ag: &Td3Agent| {
+            let obs = matrix(&batch(8).obs, 8, 4, &Device::flex());
+            let x = Tensor::cat(vec![obs.clone(), Tensor::zeros([8, 2], &Device::flex())], 1);
+            (host(ag.actor_target().forward(obs)), host(ag.critic_target().forward_input(x)))
+        };
+        assert_eq!(values(&again), values(&fused));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -560,10 +560,7 @@ fn save_checkpoint(
     let err = ckpt_err(&tmp);
     let rec = |e: burn::store::RecordError| e.to_string();
     (|| -> Result<(), String> {
-        agent.actor.clone().save_file(tmp.join("actor.bpk")).map_err(rec)?;
-        agent.actor_target.clone().save_file(tmp.join("actor_target.bpk")).map_err(rec)?;
-        agent.actor_opt.save(tmp.join("actor_optim.bpk")).map_err(rec)?;
-        agent.save_critic(&tmp)?;
+        agent.save_nets(&tmp)?;
         if let Some(d) = dgn {
             d.net.clone().save_file(tmp.join("cov.bpk")).map_err(rec)?;
             d.opt.save(tmp.join("cov_optim.bpk")).map_err(rec)?;
@@ -618,20 +615,12 @@ fn load_latest(
             critic.map_err(|e| format!("critic.bpk: {e}"))?,
             device,
         );
-        let plain = device.clone().inner();
-        agent.actor_target = nets
-            .actor
-            .init(&plain)
-            .try_load_record(load("actor_target.bpk")?)
-            .map_err(|e| format!("actor_target.bpk: {e}"))?;
+        agent.load_nets_state(&dir, nets)?;
         let reload = |o: &mut burn::optim::ModuleOptimizer, f: &str| -> Result<(), String> {
             let old = std::mem::replace(o, burn::optim::AdamConfig::new().init());
             *o = old.load(dir.join(f)).map_err(|e| format!("{f}: {e}"))?;
             Ok(())
         };
-        reload(&mut agent.actor_opt, "actor_optim.bpk")?;
-        agent.load_critic_state(&dir, &nets.critic)?;
-        agent.refresh_eval();
         let dgn = match cfg.algo {
             Algo::Dgn => {
                 let fresh = if cfg.dgn.global {

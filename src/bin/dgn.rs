@@ -106,8 +106,8 @@ enum Bench {
         #[arg(long)]
         default_malloc: bool,
         /// The critic's implementation: fused (default) or burn (the reference path).
-        #[arg(long, default_value = "fused", value_parser = parse_critic_path)]
-        critic_path: dgn_core::td3::CriticPath,
+        #[arg(long, default_value = "fused", value_parser = parse_learner)]
+        learner: dgn_core::td3::Learner,
         #[arg(long)]
         json: bool,
     },
@@ -127,10 +127,10 @@ fn bench_peak(threads: usize, json: bool) -> CliResult {
     Ok(())
 }
 
-fn parse_critic_path(s: &str) -> Result<dgn_core::td3::CriticPath, String> {
+fn parse_learner(s: &str) -> Result<dgn_core::td3::Learner, String> {
     match s {
-        "fused" => Ok(dgn_core::td3::CriticPath::Fused),
-        "burn" => Ok(dgn_core::td3::CriticPath::Burn),
+        "fused" => Ok(dgn_core::td3::Learner::Fused),
+        "burn" => Ok(dgn_core::td3::Learner::Burn),
         _ => Err(format!("unknown critic path {s:?}: expected fused or burn")),
     }
 }
@@ -274,12 +274,12 @@ fn main() -> ExitCode {
         }
         Command::Train(args) => train(*args),
         Command::Bench {
-            what: Bench::Learner { preset, iters, threads, default_malloc, critic_path, json },
+            what: Bench::Learner { preset, iters, threads, default_malloc, learner, json },
         } => {
             if !default_malloc {
                 dgn_core::tune_allocator();
             }
-            bench_learner(preset, iters, threads, critic_path, json)
+            bench_learner(preset, iters, threads, learner, json)
         }
         Command::Bench { what: Bench::Peak { threads, json } } => bench_peak(threads, json),
         Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {
@@ -346,7 +346,7 @@ fn bench_learner(
     preset: dgn_core::Preset,
     iters: usize,
     threads: usize,
-    critic_path: dgn_core::td3::CriticPath,
+    learner: dgn_core::td3::Learner,
     json: bool,
 ) -> CliResult {
     if iters == 0 {
@@ -354,20 +354,15 @@ fn bench_learner(
     }
     dgn_core::set_threads(threads);
     let threads = dgn_core::threads(threads);
-    let b = dgn_rs::bench_learner::bench_learner(
-        preset,
-        critic_path,
-        iters,
-        (iters / 4).max(3),
-        threads,
-    );
+    let b =
+        dgn_rs::bench_learner::bench_learner(preset, learner, iters, (iters / 4).max(3), threads);
     if json {
         println!("{}", serde_json::to_string(&b)?);
         return Ok(());
     }
     println!(
-        "{} preset, {} critic ({} threads, batch {}): critic {:.1} updates/s ({} params, {:.1} GFLOP/s), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
-        b.preset, b.critic_path, b.threads, b.batch, b.critic_updates_per_s, b.critic_params,
+        "{} preset, {} learner ({} threads, batch {}): critic {:.1} updates/s ({} params, {:.1} GFLOP/s), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
+        b.preset, b.learner, b.threads, b.batch, b.critic_updates_per_s, b.critic_params,
         b.critic_gflop_per_s, b.actor_updates_per_s, b.actor_params, b.rl_train_ms, b.refit_ms,
         b.refit_pairs, b.act_us
     );

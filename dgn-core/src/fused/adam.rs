@@ -11,6 +11,9 @@
 //! θ̄ ← (1−τ) θ̄ + τ θ                                           (`ibrl_utils.py:55-57`)
 //! ```
 
+use std::io::{Read, Write};
+use std::path::Path;
+
 use rayon::prelude::*;
 
 /// Elements per rayon task: 128 KiB of each buffer, large enough to amortise scheduling.
@@ -39,9 +42,52 @@ pub struct AdamState {
     pub moment_2: Vec<f32>,
 }
 
+/// File header of [`AdamState::save`], versioned.
+const MAGIC: &[u8; 8] = b"DGNADAM1";
+
 impl AdamState {
     pub fn new(len: usize) -> Self {
         Self { step: 0, moment_1: vec![0.0; len], moment_2: vec![0.0; len] }
+    }
+
+    /// Writes the step count and both moments, little-endian, after a versioned header.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        w.write_all(MAGIC)?;
+        w.write_all(&self.step.to_le_bytes())?;
+        w.write_all(&(self.moment_1.len() as u64).to_le_bytes())?;
+        for v in self.moment_1.iter().chain(&self.moment_2) {
+            w.write_all(&v.to_le_bytes())?;
+        }
+        w.flush()
+    }
+
+    /// Reads what [`save`](Self::save) wrote, for `n` parameters.
+    pub fn load(path: &Path, n: usize) -> Result<Self, String> {
+        let name = path.display();
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|mut f| f.read_to_end(&mut bytes))
+            .map_err(|e| format!("{name}: {e}"))?;
+        let head = MAGIC.len() + 16;
+        if bytes.len() < head || &bytes[..MAGIC.len()] != MAGIC {
+            return Err(format!(
+                "{name}: not a fused-learner Adam state (expected header {MAGIC:?})"
+            ));
+        }
+        let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().unwrap());
+        let (step, len) = (u64_at(MAGIC.len()), u64_at(MAGIC.len() + 8) as usize);
+        if len != n || bytes.len() != head + 8 * n {
+            return Err(format!(
+                "{name}: Adam state for {len} parameters ({} bytes), the net has {n}",
+                bytes.len()
+            ));
+        }
+        let floats: Vec<f32> = bytes[head..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        Ok(Self { step, moment_1: floats[..n].to_vec(), moment_2: floats[n..].to_vec() })
     }
 }
 

@@ -268,6 +268,17 @@ pub fn relu_row_backward(d: &mut [f32], a: &[f32]) -> f32 {
 }
 
 simd_fn! {
+    /// `d = d·[a > 0]`: the ReLU's backward given its output `a`.
+    pub fn relu_mask_row(d: &mut [f32], a: &[f32]) {
+        d.iter_mut().zip(a).for_each(|(v, o)| {
+            if *o <= 0.0 {
+                *v = 0.0
+            }
+        });
+    }
+}
+
+simd_fn! {
     /// `d = g·w`.
     pub fn scale_into(d: &mut [f32], g: f32, w: &[f32]) {
         d.iter_mut().zip(w).for_each(|(d, w)| *d = g * w);

@@ -25,10 +25,10 @@
 //! (burn's autodiff gives them a rounding-noise gradient that Adam then normalises into steps of
 //! size `lr`; neither changes any output.)
 
+pub mod actor;
 pub mod adam;
 pub mod kernels;
 
-use std::io::{Read, Write};
 use std::path::Path;
 
 use burn::module::Param;
@@ -629,50 +629,15 @@ impl FusedCritic {
 
     /// Writes the Adam state (the parameters go to burn records via [`to_module`](Self::to_module)).
     pub fn save_adam(&self, path: &Path) -> std::io::Result<()> {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-        w.write_all(ADAM_MAGIC)?;
-        w.write_all(&self.adam.step.to_le_bytes())?;
-        w.write_all(&(self.layout.len as u64).to_le_bytes())?;
-        for v in self.adam.moment_1.iter().chain(&self.adam.moment_2) {
-            w.write_all(&v.to_le_bytes())?;
-        }
-        w.flush()
+        self.adam.save(path)
     }
 
     /// Reads what [`save_adam`](Self::save_adam) wrote; the parameter count must match.
     pub fn load_adam(&mut self, path: &Path) -> Result<(), String> {
-        let name = path.display();
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|mut f| f.read_to_end(&mut bytes))
-            .map_err(|e| format!("{name}: {e}"))?;
-        let n = self.layout.len;
-        let head = ADAM_MAGIC.len() + 16;
-        if bytes.len() < head || &bytes[..ADAM_MAGIC.len()] != ADAM_MAGIC {
-            return Err(format!(
-                "{name}: not a fused-critic Adam state (expected header {ADAM_MAGIC:?})"
-            ));
-        }
-        let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().unwrap());
-        let (step, len) = (u64_at(ADAM_MAGIC.len()), u64_at(ADAM_MAGIC.len() + 8) as usize);
-        if len != n || bytes.len() != head + 8 * n {
-            return Err(format!(
-                "{name}: Adam state for {len} parameters ({} bytes), the critic has {n}",
-                bytes.len()
-            ));
-        }
-        let floats: Vec<f32> = bytes[head..]
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
-            .collect();
-        self.adam =
-            AdamState { step, moment_1: floats[..n].to_vec(), moment_2: floats[n..].to_vec() };
+        self.adam = AdamState::load(path, self.layout.len)?;
         Ok(())
     }
 }
-
-/// File header of [`FusedCritic::save_adam`], versioned.
-const ADAM_MAGIC: &[u8; 8] = b"DGNADAM1";
 
 fn shape_of(c: &CriticEnsemble) -> Result<Shape, String> {
     let (m, d_in, h) = c.hidden.first().ok_or("critic without hidden layers")?.dims();

@@ -202,7 +202,7 @@ fn adam_state_round_trip_and_bad_files() {
     assert!(err.contains("critic_adam.bin") && err.contains("parameters"), "{err}");
     std::fs::write(&path, b"not an adam file at all").unwrap();
     let err = g.load_adam(&path).unwrap_err();
-    assert!(err.contains("not a fused-critic Adam state"), "{err}");
+    assert!(err.contains("not a fused-learner Adam state"), "{err}");
     let err = g.load_adam(&dir.join("missing.bin")).unwrap_err();
     assert!(err.contains("missing.bin"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
