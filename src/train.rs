@@ -186,8 +186,9 @@ impl ProgressObserver {
 
     fn line(&self, s: String) {
         match &self.bar {
-            Some(b) => b.println(s),
-            None => eprintln!("{s}"),
+            // A hidden bar (output not a terminal, e.g. a log file) drops its println.
+            Some(b) if !b.is_hidden() => b.println(s),
+            _ => eprintln!("{s}"),
         }
     }
 }

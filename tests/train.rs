@@ -112,6 +112,13 @@ fn overrides_and_their_errors_name_the_key() {
     assert!(e.contains("`task` = \"stack\""), "{e}");
     let e = resolve_config(&req(&[("replay.gamma", "2")])).unwrap_err();
     assert!(e.contains("`replay.gamma` must be in [0, 1]"), "{e}");
+    // The learner switch: the reference path by name, and a clear error for anything else.
+    let c = resolve_config(&req(&[])).unwrap();
+    assert_eq!(c.td3.learner, dgn_core::td3::Learner::Fused);
+    let c = resolve_config(&req(&[("td3.learner", "\"burn\"")])).unwrap();
+    assert_eq!(c.td3.learner, dgn_core::td3::Learner::Burn);
+    let e = resolve_config(&req(&[("td3.learner", "\"gpu\"")])).unwrap_err();
+    assert!(e.contains("gpu") && e.contains("fused") && e.contains("burn"), "{e}");
 }
 
 /// A real (tiny) Lift run through the CLI: small nets and budget, two fixture demos.

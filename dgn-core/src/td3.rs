@@ -165,7 +165,8 @@ impl NetFiles {
         if !dir.join(want).exists() && dir.join(other).exists() {
             return Err(format!(
                 "{want} is missing: this checkpoint was trained with td3.learner = \"{name}\" \
-                 (its Adam state is {other}); resume it with --set td3.learner={name}"
+                 (its Adam state is {other}); to resume it, set learner = \"{name}\" under \
+                 [td3] in the run's config.toml"
             ));
         }
         Ok(())
@@ -701,7 +702,8 @@ mod tests {
         let mut fused = agent();
         let err = fused.load_nets_state(&dir, &nets).unwrap_err();
         assert!(
-            err.contains("actor_adam.bin is missing") && err.contains("td3.learner=burn"),
+            err.contains("actor_adam.bin is missing")
+                && err.contains("learner = \"burn\" under [td3]"),
             "{err}"
         );
         let mut back = agent_with(Td3Config { learner: Learner::Burn, ..Default::default() });
@@ -711,7 +713,8 @@ mod tests {
         fused.save_nets(&dir).unwrap();
         let err = back.load_nets_state(&dir, &nets).unwrap_err();
         assert!(
-            err.contains("actor_optim.bpk is missing") && err.contains("td3.learner=fused"),
+            err.contains("actor_optim.bpk is missing")
+                && err.contains("learner = \"fused\" under [td3]"),
             "{err}"
         );
         let mut again = agent();

@@ -21,7 +21,7 @@ use burn::nn::DropoutConfig;
 use burn::tensor::{Device, Tensor, TensorData};
 use rayon::prelude::*;
 
-use super::adam::{adam_polyak_step, AdamHyper, AdamState};
+use super::adam::{AdamHyper, TrainedParams};
 use super::kernels::{axpy, matmul, relu_mask_row, SharedMut};
 use super::Params;
 use crate::nets::Actor;
@@ -38,11 +38,7 @@ pub struct FusedActor {
     /// `(weight, bias)` offsets per layer, the head last; weights `[in, out]` as burn's Linear.
     offsets: Vec<(usize, usize)>,
     len: usize,
-    online: Vec<f32>,
-    target: Vec<f32>,
-    grad: Vec<f32>,
-    adam: AdamState,
-    hyper: AdamHyper,
+    p: TrainedParams,
     /// Post-activation outputs of the last online forward, per layer (`[B, d_l]`; the last is μ).
     acts: Vec<Vec<f32>>,
     /// Per-block bias-gradient partial sums.
@@ -67,11 +63,7 @@ impl FusedActor {
             len += w[0] * w[1] + w[1];
         }
         let mut f = Self {
-            online: vec![0.0; len],
-            target: vec![0.0; len],
-            grad: vec![0.0; len],
-            adam: AdamState::new(len),
-            hyper,
+            p: TrainedParams::new(vec![0.0; len], vec![0.0; len], hyper),
             acts: Vec::new(),
             part: Vec::new(),
             batch: 0,
@@ -79,8 +71,8 @@ impl FusedActor {
             offsets,
             len,
         };
-        f.online = f.flatten(online);
-        f.target = f.flatten(target);
+        f.p.online = f.flatten(online);
+        f.p.target = f.flatten(target);
         Ok(f)
     }
 
@@ -110,16 +102,13 @@ impl FusedActor {
                 self.dims
             ));
         }
-        self.target = self.flatten(target);
+        self.p.target = self.flatten(target);
         Ok(())
     }
 
     /// The online or target parameters as a burn module on `device` (dropout 0).
     pub fn to_module(&self, which: Params, device: &Device) -> Actor {
-        let theta = match which {
-            Params::Online => &self.online,
-            Params::Target => &self.target,
-        };
+        let theta = self.p.get(which);
         let linear = |l: usize| {
             let (w, b) = self.offsets[l];
             let (i, o) = (self.dims[l], self.dims[l + 1]);
@@ -144,10 +133,7 @@ impl FusedActor {
     pub fn forward(&mut self, which: Params, obs: &[f32], b: usize) -> Vec<f32> {
         let d = &self.dims;
         assert_eq!(obs.len(), b * d[0], "actor input is [batch, obs_dim]");
-        let theta = match which {
-            Params::Online => &self.online,
-            Params::Target => &self.target,
-        };
+        let theta = self.p.get(which);
         let n = self.offsets.len();
         self.acts.resize_with(n, Vec::new);
         for (l, a) in self.acts.iter_mut().enumerate() {
@@ -207,8 +193,8 @@ impl FusedActor {
         // ∂u = ∂μ (1 − μ²) into the head's slot of a scratch gradient chain.
         let mut dz: Vec<f32> =
             d_mu.iter().zip(&self.acts[n - 1]).map(|(g, mu)| g * (1.0 - mu * mu)).collect();
-        let theta = &self.online;
-        let grad = SharedMut(self.grad.as_mut_ptr());
+        let theta = &self.p.online;
+        let grad = SharedMut(self.p.grad.as_mut_ptr());
         let part = SharedMut(self.part.as_mut_ptr());
         let mut col = width;
         for l in (0..n).rev() {
@@ -270,29 +256,21 @@ impl FusedActor {
                 dz = next;
             }
         }
-        adam_polyak_step(
-            self.hyper,
-            lr,
-            &mut self.online,
-            &self.grad,
-            &mut self.adam,
-            Some((&mut self.target, tau)),
-        );
+        self.p.step(lr, tau);
     }
 
     /// The gradient of the last [`step`](Self::step), burn's parameter order per layer
     /// (weight `[in, out]`, then bias).
     pub fn grad(&self) -> &[f32] {
-        &self.grad
+        &self.p.grad
     }
 
     pub fn save_adam(&self, path: &Path) -> std::io::Result<()> {
-        self.adam.save(path)
+        self.p.save_adam(path)
     }
 
     pub fn load_adam(&mut self, path: &Path) -> Result<(), String> {
-        self.adam = AdamState::load(path, self.len)?;
-        Ok(())
+        self.p.load_adam(path)
     }
 }
 
@@ -364,7 +342,7 @@ mod tests {
         let f = FusedActor::from_modules(&actor, &actor, AdamHyper::with_epsilon(1e-8)).unwrap();
         let back = f.to_module(Params::Online, &plain);
         let again = FusedActor::from_modules(&back, &back, AdamHyper::with_epsilon(1e-8)).unwrap();
-        assert_eq!(again.online, f.online);
+        assert_eq!(again.p.online, f.p.online);
         let dropped = ActorConfig::new(5, 2).with_hidden(8).with_dropout(0.5).init(&plain);
         let err = FusedActor::from_modules(&dropped, &dropped, AdamHyper::with_epsilon(1e-8));
         assert!(err.unwrap_err().contains("dropout"));

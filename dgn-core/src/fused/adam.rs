@@ -16,6 +16,8 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
+use super::Params;
+
 /// Elements per rayon task: 128 KiB of each buffer, large enough to amortise scheduling.
 const CHUNK: usize = 32 * 1024;
 
@@ -40,6 +42,49 @@ pub struct AdamState {
     pub step: u64,
     pub moment_1: Vec<f32>,
     pub moment_2: Vec<f32>,
+}
+
+/// A net's parameters as flat buffers: the online values, their Polyak target, the last gradient
+/// and Adam's state. The fused critic and actor each own one.
+#[derive(Debug)]
+pub struct TrainedParams {
+    pub online: Vec<f32>,
+    pub target: Vec<f32>,
+    pub grad: Vec<f32>,
+    pub adam: AdamState,
+    pub hyper: AdamHyper,
+}
+
+impl TrainedParams {
+    pub fn new(online: Vec<f32>, target: Vec<f32>, hyper: AdamHyper) -> Self {
+        let n = online.len();
+        assert_eq!(target.len(), n);
+        Self { online, target, grad: vec![0.0; n], adam: AdamState::new(n), hyper }
+    }
+
+    pub fn get(&self, which: Params) -> &[f32] {
+        match which {
+            Params::Online => &self.online,
+            Params::Target => &self.target,
+        }
+    }
+
+    /// Adam along `grad` at `lr`, then the target moves `tau` toward the new values.
+    pub fn step(&mut self, lr: f64, tau: f64) {
+        let target = Some((self.target.as_mut_slice(), tau));
+        adam_polyak_step(self.hyper, lr, &mut self.online, &self.grad, &mut self.adam, target);
+    }
+
+    /// Writes the Adam state (the parameters go to burn records).
+    pub fn save_adam(&self, path: &Path) -> std::io::Result<()> {
+        self.adam.save(path)
+    }
+
+    /// Reads what [`save_adam`](Self::save_adam) wrote; the parameter count must match.
+    pub fn load_adam(&mut self, path: &Path) -> Result<(), String> {
+        self.adam = AdamState::load(path, self.online.len())?;
+        Ok(())
+    }
 }
 
 /// File header of [`AdamState::save`], versioned.
@@ -109,13 +154,14 @@ pub fn adam_polyak_step(
     let bc2_sqrt = (1.0 - beta_2.powi(t)).sqrt();
     let factor = bc2_sqrt / (1.0 - beta_1.powi(t));
     let eps = epsilon * bc2_sqrt;
-    let (f1, f2, lr) = (1.0 - beta_1, 1.0 - beta_2, lr as f32);
-    let adam = |th: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]| {
-        for (((th, g), m), v) in th.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-            *m = *m * beta_1 + *g * f1;
-            *v = *v * beta_2 + (*g * *g) * f2;
-            *th -= (*m * factor / (v.sqrt() + eps)) * lr;
-        }
+    let c = AdamConsts {
+        beta_1,
+        beta_2,
+        f1: 1.0 - beta_1,
+        f2: 1.0 - beta_2,
+        factor,
+        eps,
+        lr: lr as f32,
     };
     let moments = state.moment_1.par_chunks_mut(CHUNK).zip(state.moment_2.par_chunks_mut(CHUNK));
     let work = theta.par_chunks_mut(CHUNK).zip(grad.par_chunks(CHUNK)).zip(moments);
@@ -124,13 +170,43 @@ pub fn adam_polyak_step(
             assert_eq!(target.len(), n);
             let (keep, take) = ((1.0 - tau) as f32, tau as f32);
             work.zip(target.par_chunks_mut(CHUNK)).for_each(|(((th, g), (m, v)), tg)| {
-                adam(th, g, m, v);
-                for (t, o) in tg.iter_mut().zip(th.iter()) {
-                    *t = *t * keep + *o * take;
-                }
+                adam_chunk(th, g, m, v, c);
+                polyak_chunk(tg, th, keep, take);
             });
         }
-        None => work.for_each(|((th, g), (m, v))| adam(th, g, m, v)),
+        None => work.for_each(|((th, g), (m, v))| adam_chunk(th, g, m, v, c)),
+    }
+}
+
+/// The per-step constants of [`adam_polyak_step`].
+#[derive(Clone, Copy)]
+struct AdamConsts {
+    beta_1: f32,
+    beta_2: f32,
+    f1: f32,
+    f2: f32,
+    factor: f32,
+    eps: f32,
+    lr: f32,
+}
+
+crate::fused::kernels::simd_fn! {
+    /// Adam on one chunk, burn's op order.
+    fn adam_chunk(th: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], c: AdamConsts) {
+        for (((th, g), m), v) in th.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+            *m = *m * c.beta_1 + *g * c.f1;
+            *v = *v * c.beta_2 + (*g * *g) * c.f2;
+            *th -= (*m * c.factor / (v.sqrt() + c.eps)) * c.lr;
+        }
+    }
+}
+
+crate::fused::kernels::simd_fn! {
+    /// `target ← keep·target + take·online` on one chunk.
+    fn polyak_chunk(target: &mut [f32], online: &[f32], keep: f32, take: f32) {
+        for (t, o) in target.iter_mut().zip(online) {
+            *t = *t * keep + *o * take;
+        }
     }
 }
 

@@ -60,15 +60,15 @@ pub unsafe fn matmul(
     );
 }
 
-/// Defines `pub fn $name` three times over: AVX-512 and AVX2 builds of the body, taken when the
+/// Defines `fn $name` three times over: AVX-512 and AVX2 builds of the body, taken when the
 /// CPU has them, and the baseline build. The bodies use no FMA (Rust never contracts
 /// `a * b + c`) and reduce in [`LANES`] fixed lanes, so all three give the same bits; the
 /// feature only widens the vectors.
 macro_rules! simd_fn {
-    ($(#[$m:meta])* pub fn $name:ident($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$m])*
         #[allow(clippy::too_many_arguments)]
-        pub fn $name($($arg: $ty),*) $(-> $ret)? {
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[inline(always)]
             #[allow(clippy::too_many_arguments)]
             fn body($($arg: $ty),*) $(-> $ret)? $body
@@ -93,6 +93,8 @@ macro_rules! simd_fn {
         }
     };
 }
+
+pub(crate) use simd_fn;
 
 /// Reduction lanes: one AVX-512 register, two AVX2 ones.
 const LANES: usize = 16;

@@ -36,7 +36,7 @@ use burn::nn::LayerNormConfig;
 use burn::tensor::{Device, Tensor, TensorData};
 use rayon::prelude::*;
 
-use self::adam::{adam_polyak_step, AdamHyper, AdamState};
+use self::adam::{AdamHyper, TrainedParams};
 use self::kernels::{
     axpy, bias_relu_row, dot_row, ln_relu_row, ln_relu_row_backward, matmul, relu_row_backward,
     scale_into, sum, SharedMut,
@@ -164,11 +164,7 @@ struct Want<'a> {
 pub struct FusedCritic {
     shape: Shape,
     layout: Layout,
-    online: Vec<f32>,
-    target: Vec<f32>,
-    grad: Vec<f32>,
-    adam: AdamState,
-    hyper: AdamHyper,
+    p: TrainedParams,
     ws: Workspace,
 }
 
@@ -203,17 +199,8 @@ impl FusedCritic {
             ));
         }
         let layout = Layout::new(&shape);
-        let (online, target) = (flatten(online, &layout), flatten(target, &layout));
-        Ok(Self {
-            grad: vec![0.0; layout.len],
-            adam: AdamState::new(layout.len),
-            shape,
-            layout,
-            online,
-            target,
-            hyper,
-            ws: Workspace::default(),
-        })
+        let p = TrainedParams::new(flatten(online, &layout), flatten(target, &layout), hyper);
+        Ok(Self { shape, layout, p, ws: Workspace::default() })
     }
 
     pub fn shape(&self) -> Shape {
@@ -274,15 +261,12 @@ impl FusedCritic {
                 self.shape
             ));
         }
-        self.target = flatten(target, &self.layout);
+        self.p.target = flatten(target, &self.layout);
         Ok(())
     }
 
     fn params(&self, which: Params) -> &[f32] {
-        match which {
-            Params::Online => &self.online,
-            Params::Target => &self.target,
-        }
+        self.p.get(which)
     }
 
     /// `Qₖ(x)` for members `members` (in that order) of the chosen parameters, `[K, B]`
@@ -296,14 +280,7 @@ impl FusedCritic {
     /// Adam at `lr`, then the target moves `tau` toward the new parameters.
     pub fn update(&mut self, x: &[f32], y: &[f32], lr: f64, tau: f64) -> CriticStep {
         let step = self.loss_and_grad(x, y);
-        adam_polyak_step(
-            self.hyper,
-            lr,
-            &mut self.online,
-            &self.grad,
-            &mut self.adam,
-            Some((&mut self.target, tau)),
-        );
+        self.p.step(lr, tau);
         step
     }
 
@@ -311,9 +288,7 @@ impl FusedCritic {
     pub fn loss_and_grad(&mut self, x: &[f32], y: &[f32]) -> CriticStep {
         let b = y.len();
         let m = self.shape.members;
-        let all: Vec<usize> = (0..m).collect();
-        self.forward(Params::Online, &all, x, b);
-        let q = &self.ws.q[..m * b];
+        let q = self.forward_online(x, b);
         let mut dq = vec![0f32; m * b];
         let mut loss = 0f64;
         for k in 0..m {
@@ -324,16 +299,16 @@ impl FusedCritic {
             }
         }
         let q_mean = q.iter().map(|v| *v as f64).sum::<f64>() / (m * b) as f64;
-        let mut grad = std::mem::take(&mut self.grad);
+        let mut grad = std::mem::take(&mut self.p.grad);
         self.backward(x, b, &dq, Want { grad: Some(&mut grad), input_from: None });
-        self.grad = grad;
+        self.p.grad = grad;
         CriticStep { loss: loss / b as f64, q_mean }
     }
 
     /// The last [`loss_and_grad`](Self::loss_and_grad)'s gradient, in the parameter layout
     /// (see [`param_ranges`](Self::param_ranges)).
     pub fn grad(&self) -> &[f32] {
-        &self.grad
+        &self.p.grad
     }
 
     /// `(name, range)` of every parameter tensor in the flat layout, in module order:
@@ -366,9 +341,7 @@ impl FusedCritic {
         from: usize,
     ) -> (f64, Vec<f32>) {
         let m = self.shape.members;
-        let all: Vec<usize> = (0..m).collect();
-        self.forward(Params::Online, &all, x, b);
-        let q = &self.ws.q[..m * b];
+        let q = self.forward_online(x, b);
         let mut dq = vec![0f32; m * b];
         let mut loss = 0f64;
         for r in 0..b {
@@ -382,16 +355,20 @@ impl FusedCritic {
         (loss / b as f64, dx)
     }
 
+    /// Forward of every online member, as the backward needs it; returns `Q`, `[M, B]`.
+    fn forward_online(&mut self, x: &[f32], b: usize) -> &[f32] {
+        let all: Vec<usize> = (0..self.shape.members).collect();
+        self.forward(Params::Online, &all, x, b);
+        &self.ws.q[..all.len() * b]
+    }
+
     /// Forward of `members` into the workspace (slot `i` holds member `members[i]`).
     fn forward(&mut self, which: Params, members: &[usize], x: &[f32], b: usize) {
         let s = self.shape;
         assert_eq!(x.len(), b * s.d_in, "critic input is [batch, d_in]");
         assert!(members.iter().all(|&k| k < s.members));
         self.ws.ensure(&s, members.len(), b);
-        let theta = match which {
-            Params::Online => &self.online,
-            Params::Target => &self.target,
-        };
+        let theta = self.p.get(which);
         let lay = &self.layout;
         let ws = &mut self.ws;
         let h = s.hidden;
@@ -446,7 +423,7 @@ impl FusedCritic {
         let s = self.shape;
         let (m, h, nl) = (s.members, s.hidden, s.layers);
         let lay = &self.layout;
-        let theta = &self.online;
+        let theta = &self.p.online;
         let ws = &mut self.ws;
         let tasks = row_tasks(m, b);
         let nt = tasks.len();
@@ -629,13 +606,12 @@ impl FusedCritic {
 
     /// Writes the Adam state (the parameters go to burn records via [`to_module`](Self::to_module)).
     pub fn save_adam(&self, path: &Path) -> std::io::Result<()> {
-        self.adam.save(path)
+        self.p.save_adam(path)
     }
 
     /// Reads what [`save_adam`](Self::save_adam) wrote; the parameter count must match.
     pub fn load_adam(&mut self, path: &Path) -> Result<(), String> {
-        self.adam = AdamState::load(path, self.layout.len)?;
-        Ok(())
+        self.p.load_adam(path)
     }
 }
 

@@ -158,7 +158,7 @@ fn q_values_and_module_round_trip() {
     }
     let back = f.to_module(Params::Online, &plain);
     let again = FusedCritic::from_modules(&back, &back, AdamHyper::with_epsilon(1e-8)).unwrap();
-    assert_eq!(again.online, f.online);
+    assert_eq!(again.p.online, f.p.online);
     assert_eq!(back.num_params(), f.num_params());
 }
 
@@ -173,7 +173,7 @@ fn one_and_two_threads_give_identical_updates() {
             let mut f = FusedCritic::from_modules(&c, &c, AdamHyper::with_epsilon(1e-8)).unwrap();
             let losses: Vec<f64> = (0..3).map(|_| f.update(&x, &y, 1e-3, 0.01).loss).collect();
             let (_, da) = f.min_q_loss_and_input_grad(&x, 256, 9);
-            (losses, f.online.clone(), f.target.clone(), da)
+            (losses, f.p.online.clone(), f.p.target.clone(), da)
         })
     };
     assert!(run(1) == run(2));
@@ -193,8 +193,8 @@ fn adam_state_round_trip_and_bad_files() {
     f.save_adam(&path).unwrap();
     let mut g = FusedCritic::from_modules(&c, &c, AdamHyper::with_epsilon(1e-8)).unwrap();
     g.load_adam(&path).unwrap();
-    assert_eq!(g.adam, f.adam);
-    assert_eq!(g.adam.step, 1);
+    assert_eq!(g.p.adam, f.p.adam);
+    assert_eq!(g.p.adam.step, 1);
 
     let other = critic(2, 6, 17, 1, true);
     let mut h = FusedCritic::from_modules(&other, &other, AdamHyper::with_epsilon(1e-8)).unwrap();
