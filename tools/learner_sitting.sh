@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# One benchmark sitting for docs/BENCHMARKS.md: burn (fused and reference critic paths) and
-# PyTorch, one after the other, never at once, two interleaved rounds, as JSON lines; then the
-# ratios. Usage: tools/learner_sitting.sh [PYTHON] > sitting.jsonl  (ratios go to stderr)
+# One learner benchmark sitting for docs/BENCHMARKS.md, as JSON lines on stdout: the FP32 peak
+# (dgn bench peak), then three interleaved rounds of burn's fused learner, burn's reference
+# learner and PyTorch, one after the other, never at once; then the paper preset once.
+# Usage: tools/learner_sitting.sh [PYTHON] > sitting.jsonl && python3 tools/learner_ratios.py sitting.jsonl
 #   PYTHON: a python with torch (default: python3). Build first: cargo build --release.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py=${1:-python3}
 dgn=target/release/dgn
-for round in 1 2; do
+$dgn bench peak --json
+for round in 1 2 3; do
   for threads in 1 2; do
     $dgn bench learner --preset cpu --threads $threads --iters 30 --json
     $dgn bench learner --preset cpu --threads $threads --iters 30 --learner burn --json
