@@ -17,6 +17,9 @@
 //! * [`nets`]: the actor, the batched critic ensemble, the DGN covariance MLP and its global
 //!   ablation, the BC policy, and the `paper` / `cpu` size presets, as burn 0.22 modules.
 //! * [`config`]: every hyper-parameter as a serde field with the official default.
+//! * [`fused`]: the default learner of the critic ensemble and the actor, hand-written forward
+//!   and backward passes on `gemm` with one-pass Adam and Polyak, tested against burn's
+//!   autodiff (`td3.learner = "burn"`).
 
 pub mod config;
 pub mod dgn;
