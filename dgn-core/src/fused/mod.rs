@@ -1,7 +1,7 @@
 //! The critic ensemble's learner on flat buffers: a hand-written forward and backward of
 //! [`CriticEnsemble`](crate::nets::CriticEnsemble) on `gemm`, with Adam and the Polyak target in
-//! one pass ([`adam`]). It is the default `td3.learner` (with [`actor`]); burn's autodiff path stays the
-//! reference and the oracle of the tests here.
+//! one pass ([`adam`]). With [`actor`] it is the default `td3.learner`; burn's autodiff path stays
+//! the reference and the oracle of the tests here.
 //!
 //! Why by hand: at these sizes (batch 256, 5 members, 3×256 or 3×1024) burn 0.22's autodiff
 //! spends as long on element-wise passes (LayerNorm is decomposed into ~9 ops) as on the GEMMs,
