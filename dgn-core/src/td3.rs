@@ -222,8 +222,9 @@ impl Td3Agent {
             Critic::Burn { target: critic.valid(), online: critic, opt: adam.init() }
         };
         let actor_eval = actor.valid();
-        let actor = match FusedActor::from_modules(&actor, &actor, hyper) {
-            Ok(f) if fused => Policy::Fused(Box::new(f)),
+        // An actor the fused learner does not cover (dropout) stays on burn.
+        let actor = match fused.then(|| FusedActor::from_modules(&actor, &actor, hyper)) {
+            Some(Ok(f)) => Policy::Fused(Box::new(f)),
             _ => Policy::Burn { target: actor.valid(), online: actor, opt: adam.init() },
         };
         Self { actor, critic, actor_eval, cfg, device: device.clone(), plain, obs_dim, action_dim }
