@@ -173,6 +173,13 @@ impl NetFiles {
     }
 }
 
+/// Replaces `opt` by the optimiser state in `dir/file` (a burn record), the error naming `file`.
+pub fn reload_optimizer(opt: &mut ModuleOptimizer, dir: &Path, file: &str) -> Result<(), String> {
+    let old = std::mem::replace(opt, AdamConfig::new().init());
+    *opt = old.load(dir.join(file)).map_err(|e| format!("{file}: {e}"))?;
+    Ok(())
+}
+
 fn record_err(file: &'static str) -> impl Fn(burn::store::RecordError) -> String {
     move |e| format!("{file}: {e}")
 }
@@ -466,11 +473,7 @@ impl Td3Agent {
     /// that reads it.
     pub fn load_nets_state(&mut self, dir: &Path, nets: &NetsConfig) -> Result<(), String> {
         let load = |f: &'static str| ModuleRecord::load(dir.join(f)).map_err(record_err(f));
-        let reload = |opt: &mut ModuleOptimizer, f: &'static str| -> Result<(), String> {
-            let old = std::mem::replace(opt, AdamConfig::new().init());
-            *opt = old.load(dir.join(f)).map_err(record_err(f))?;
-            Ok(())
-        };
+        let reload = |opt: &mut ModuleOptimizer, f: &str| reload_optimizer(opt, dir, f);
         let (a, c) = (&ACTOR_FILES, &CRITIC_FILES);
         let actor_target = nets
             .actor

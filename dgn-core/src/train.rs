@@ -616,11 +616,6 @@ fn load_latest(
             device,
         );
         agent.load_nets_state(&dir, nets)?;
-        let reload = |o: &mut burn::optim::ModuleOptimizer, f: &str| -> Result<(), String> {
-            let old = std::mem::replace(o, burn::optim::AdamConfig::new().init());
-            *o = old.load(dir.join(f)).map_err(|e| format!("{f}: {e}"))?;
-            Ok(())
-        };
         let dgn = match cfg.algo {
             Algo::Dgn => {
                 let fresh = if cfg.dgn.global {
@@ -637,7 +632,7 @@ fn load_latest(
                     demos,
                     device,
                 );
-                reload(&mut d.opt, "cov_optim.bpk")?;
+                crate::td3::reload_optimizer(&mut d.opt, &dir, "cov_optim.bpk")?;
                 d.refresh_eval();
                 Some(d)
             }
