@@ -72,7 +72,7 @@ pub fn bench_learner(
 ) -> LearnerBench {
     use dgn_core::burn::module::Module;
     let (obs, act) = (57, 7);
-    let nets = preset.nets(obs, act);
+    let nets = dgn_core::nets::NetsConfig::preset(preset, obs, act);
     let device = dgn_core::burn::tensor::Device::flex().autodiff();
     let cfg = Td3Config { learner, ..Td3Config::default() };
     let mut agent = with_burn_rng(&device, 0, || Td3Agent::new(cfg.clone(), &nets, &device));

@@ -10,25 +10,30 @@ use envs::TaskKind;
 
 use crate::rl_env::{load_demos, TaskEnv};
 
-/// The shipped configs (`configs/`), by file stem.
-pub const CONFIGS: &[(&str, &str)] = &[
-    ("lift_dgn", include_str!("../configs/lift_dgn.toml")),
-    ("lift_dgn_cpu", include_str!("../configs/lift_dgn_cpu.toml")),
-    ("lift_rlpd", include_str!("../configs/lift_rlpd.toml")),
-    ("lift_rlpd_cpu", include_str!("../configs/lift_rlpd_cpu.toml")),
-    ("can_dgn", include_str!("../configs/can_dgn.toml")),
-    ("can_dgn_cpu", include_str!("../configs/can_dgn_cpu.toml")),
-    ("can_rlpd", include_str!("../configs/can_rlpd.toml")),
-    ("can_rlpd_cpu", include_str!("../configs/can_rlpd_cpu.toml")),
-    ("square_dgn", include_str!("../configs/square_dgn.toml")),
-    ("square_dgn_cpu", include_str!("../configs/square_dgn_cpu.toml")),
-    ("square_rlpd", include_str!("../configs/square_rlpd.toml")),
-    ("square_rlpd_cpu", include_str!("../configs/square_rlpd_cpu.toml")),
-    ("tool_hang_dgn", include_str!("../configs/tool_hang_dgn.toml")),
-    ("tool_hang_dgn_cpu", include_str!("../configs/tool_hang_dgn_cpu.toml")),
-    ("tool_hang_rlpd", include_str!("../configs/tool_hang_rlpd.toml")),
-    ("tool_hang_rlpd_cpu", include_str!("../configs/tool_hang_rlpd_cpu.toml")),
-];
+/// `[(stem, include_str!(configs/stem.toml)), …]` for every task × algo × {paper, cpu}.
+macro_rules! shipped_configs {
+    ($($task:ident),+; $($algo:ident),+) => {
+        shipped_configs!(@tasks [$($task),+] [$($algo),+])
+    };
+    (@tasks [$($task:ident),+] $algos:tt) => {
+        shipped_configs!(@flat [] $( [$task] $algos )+)
+    };
+    (@flat [$($acc:tt)*] [$task:ident] [$($algo:ident),+] $($rest:tt)*) => {
+        shipped_configs!(@flat [$($acc)* $(
+            (concat!(stringify!($task), "_", stringify!($algo)),
+             include_str!(concat!("../configs/", stringify!($task), "_", stringify!($algo), ".toml"))),
+            (concat!(stringify!($task), "_", stringify!($algo), "_cpu"),
+             include_str!(concat!("../configs/", stringify!($task), "_", stringify!($algo), "_cpu.toml"))),
+        )+] $($rest)*)
+    };
+    (@flat [$($acc:tt)*]) => { [$($acc)*] };
+}
+
+/// The shipped configs (`configs/<task>_<algo>[_cpu].toml`), by file stem.
+pub const CONFIGS: &[(&str, &str)] = &shipped_configs!(
+    lift, can, square, tool_hang;
+    dgn, rlpd, ibrl, rft, iql, bc
+);
 
 /// The file stem of the shipped config for `task`, `algo` and `preset` (`paper` or `cpu`):
 /// `configs/<stem>.toml`.
@@ -110,7 +115,11 @@ pub fn demos_for(cfg: &TrainConfig, progress: bool) -> Result<Vec<dgn_core::Traj
         PathBuf::from(&cfg.demos.path)
     };
     let filter = (!cfg.demos.filter.is_empty()).then_some(cfg.demos.filter.as_str());
-    load_demos(&path, task, filter, cfg.demos.num)
+    // BC may clone a different number of demos than the RL phase uses (IBRL on ToolHang: 200
+    // for BC, 50 for RL); the first max(…) are loaded and each phase takes its own prefix.
+    let trains_bc = cfg.algo == Algo::Bc || (cfg.algo == Algo::Ibrl && cfg.ibrl.bc_run.is_empty());
+    let n = if trains_bc { cfg.demos.num.max(cfg.bc.num_demos) } else { cfg.demos.num };
+    load_demos(&path, task, filter, n)
 }
 
 /// Runs `cfg` into `out` (or continues it with `resume`).
@@ -136,7 +145,7 @@ pub struct ProgressObserver {
     first_80: Option<(u64, std::time::Duration)>,
     started: std::time::Instant,
     recent: f64,
-    noise: &'static str,
+    noise: String,
     /// Print each evaluation as a line.
     pub print_evals: bool,
 }
@@ -160,7 +169,7 @@ impl ProgressObserver {
             first_80: None,
             started: std::time::Instant::now(),
             recent: 0.0,
-            noise: "",
+            noise: String::new(),
             print_evals: true,
         }
     }
@@ -206,6 +215,23 @@ impl Observer for ProgressObserver {
         }
     }
 
+    fn pretrain(&mut self, phase: &str, done: usize, total: usize) {
+        if let Some(b) = &self.bar {
+            b.set_message(format!("{phase} pretraining {done}/{total} updates"));
+        }
+    }
+
+    fn pretrain_eval(&mut self, phase: &str, row: &EvalRow) {
+        if self.print_evals {
+            self.line(format!(
+                "{phase} pretraining, update {:>6}: success {:>5.1}% over {} episodes",
+                row.step,
+                100.0 * row.success_rate,
+                row.episodes
+            ));
+        }
+    }
+
     fn warmup(&mut self, done: usize, total: usize) {
         if let Some(b) = &self.bar {
             b.set_message(format!("warm-up episode {done}/{total}"));
@@ -214,10 +240,15 @@ impl Observer for ProgressObserver {
 
     fn episode(&mut self, row: &EpisodeRow) {
         self.recent = row.recent_success;
+        use dgn_core::exploration::NoiseUsed;
         self.noise = match row.noise {
-            dgn_core::exploration::NoiseUsed::Dgn => "noise: DGN",
-            dgn_core::exploration::NoiseUsed::DgnShutOff => "noise: DGN off (0.1 N(0,I))",
-            dgn_core::exploration::NoiseUsed::Gaussian => "noise: 0.1 N(0,I)",
+            NoiseUsed::Dgn => "noise: DGN".to_string(),
+            NoiseUsed::DgnShutOff => "noise: DGN off (0.1 N(0,I))".to_string(),
+            NoiseUsed::Gaussian => "noise: 0.1 N(0,I)".to_string(),
+            NoiseUsed::IbrlRl | NoiseUsed::IbrlBc => {
+                format!("BC actions {:.0}%", 100.0 * row.bc_share.unwrap_or(0.0))
+            }
+            NoiseUsed::Policy => "policy samples".to_string(),
         };
         if let Some(b) = &self.bar {
             b.set_position(row.step);

@@ -98,6 +98,131 @@ fn shipped_configs_mirror_the_official_values() {
     }
 }
 
+/// The baselines' shipped configs carry the digest's per-task values: §2.10 (IBRL and RFT demos
+/// / steps / log_per_step), §3 (BC num_data / num_epoch, actor dropout 0.5, mix_rl_rate 1) and
+/// §4 (IQL demos / steps / log, 100 eval episodes, no warm-up). The `cpu` variants keep the
+/// method's values but cap the budget and evaluate every 2500 steps on 50 episodes.
+#[test]
+fn baseline_configs_mirror_the_digest() {
+    use dgn_core::bc::BcConfig;
+    use dgn_core::ibrl::IbrlConfig;
+    use dgn_core::iql::IqlConfig;
+    use dgn_core::rft::{RftConfig, RftReference};
+    // task, horizon, warm-up, cpu step cap, ibrl (demos, steps, log), rft (demos, steps),
+    // iql (demos, steps, log), bc (demos, epochs)
+    type Row = (
+        TaskKind,
+        usize,
+        usize,
+        u64,
+        (usize, u64, u64),
+        (usize, u64),
+        (usize, u64, u64),
+        (usize, usize),
+    );
+    let rows: [Row; 4] = [
+        (
+            TaskKind::Lift,
+            200,
+            20,
+            100_000,
+            (50, 1_400_000, 50_000),
+            (10, 200_000),
+            (10, 200_000, 10_000),
+            (10, 10),
+        ),
+        (
+            TaskKind::Can,
+            200,
+            40,
+            100_000,
+            (10, 200_000, 10_000),
+            (10, 200_000),
+            (50, 550_000, 5_000),
+            (10, 10),
+        ),
+        (
+            TaskKind::Square,
+            300,
+            50,
+            200_000,
+            (50, 300_000, 10_000),
+            (50, 300_000),
+            (50, 550_000, 12_500),
+            (50, 20),
+        ),
+        (
+            TaskKind::ToolHang,
+            900,
+            50,
+            300_000,
+            (50, 1_400_000, 50_000),
+            (50, 300_000),
+            (50, 550_000, 12_500),
+            (200, 30),
+        ),
+    ];
+    for (task, horizon, warmup, cap, ibrl, rft, iql, bc) in rows {
+        for preset in ["paper", "cpu"] {
+            let cpu = preset == "cpu";
+            let load = |algo| {
+                let c =
+                    TrainConfig::from_toml(shipped_config(task, algo, preset).unwrap()).unwrap();
+                assert_eq!((c.task.as_str(), c.algo, c.horizon), (task.name(), algo, horizon));
+                assert_eq!(c.exploration_std, 0.1);
+                assert_eq!(
+                    c.eval_episodes,
+                    if cpu {
+                        50
+                    } else if algo == Algo::Iql {
+                        100
+                    } else {
+                        50
+                    }
+                );
+                c
+            };
+            let budget =
+                |steps: u64, log: u64| if cpu { (steps.min(cap), 2500) } else { (steps, log) };
+            // ToolHang's 200 BC demos exceed the default dataset's 50 at the cpu preset.
+            let bc_demos = if cpu { bc.0.min(50) } else { bc.0 };
+
+            let c = load(Algo::Ibrl);
+            assert_eq!((c.steps, c.eval_every), budget(ibrl.1, ibrl.2), "{task:?} ibrl");
+            assert_eq!((c.demos.num, c.warmup_episodes, c.actor_dropout), (ibrl.0, warmup, 0.5));
+            assert_eq!(c.td3, dgn_core::td3::Td3Config { mix_rate: 1.0, ..Default::default() });
+            assert_eq!(c.bc, BcConfig { epochs: bc.1, num_demos: bc_demos, ..Default::default() });
+            assert_eq!(c.ibrl, IbrlConfig::default());
+            assert_eq!((c.ibrl.beta, c.bc.dropout, c.bc.grad_clip), (10.0, 0.0, 100.0));
+
+            let c = load(Algo::Rft);
+            assert_eq!((c.steps, c.eval_every), budget(rft.1, 10_000), "{task:?} rft");
+            assert_eq!((c.demos.num, c.warmup_episodes, c.actor_dropout), (rft.0, warmup, 0.0));
+            assert_eq!(c.td3.mix_rate, 1.0);
+            assert_eq!(c.rft, RftConfig::default());
+            assert_eq!((c.rft.pretrain_epochs, c.rft.pretrain_epoch_len), (5, 10_000));
+            assert_eq!((c.rft.bc_coef, c.rft.reference), (0.1, RftReference::Init));
+
+            let c = load(Algo::Iql);
+            assert_eq!((c.steps, c.eval_every), budget(iql.1, iql.2), "{task:?} iql");
+            assert_eq!((c.demos.num, c.warmup_episodes), (iql.0, 0));
+            assert_eq!(c.iql, IqlConfig::default());
+            assert_eq!((c.iql.expectile, c.iql.beta, c.iql.weight_clip), (0.8, 3.0, 100.0));
+            assert_eq!((c.iql.offline_updates, c.iql.update_every), (25_000, 1));
+
+            let c = load(Algo::Bc);
+            assert_eq!(c.bc, BcConfig { epochs: bc.1, num_demos: bc_demos, ..Default::default() });
+            assert_eq!((c.bc.epoch_len, c.bc.batch_size, c.bc.lr), (10_000, 256, 1e-4));
+            for algo in [Algo::Ibrl, Algo::Rft, Algo::Iql, Algo::Bc] {
+                let file =
+                    format!("configs/{}.toml", shipped_config_stem(task, algo, preset).unwrap());
+                let text = std::fs::read_to_string(&file).unwrap();
+                assert_eq!(text, shipped_config(task, algo, preset).unwrap(), "{file}");
+            }
+        }
+    }
+}
+
 #[test]
 fn overrides_and_their_errors_name_the_key() {
     let req = |o: &[(&str, &str)]| ConfigRequest {
@@ -160,6 +285,41 @@ fn dgn_train_runs_lift_end_to_end() {
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert_eq!(std::fs::read_to_string(out.join("eval.csv")).unwrap(), eval);
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Each baseline through the CLI on real Lift, tiny: BC's files, IBRL's BC phase, RFT's
+/// pretraining log, and an evaluation at steps 0 and 30 for the RL methods.
+#[test]
+fn dgn_train_runs_each_baseline_on_lift() {
+    for algo in ["bc", "ibrl", "rft", "iql"] {
+        let out = tmp(&format!("lift-{algo}"));
+        let o = dgn()
+            .args(["train", "--task", "lift", "--algo", algo, "--preset", "cpu", "--seed", "2"])
+            .args(["--steps", "30", "--eval-every", "30", "--eval-episodes", "1", "--threads", "1"])
+            .args(["--demos", DEMOS, "--num-demos", "2", "--quiet", "--out"])
+            .arg(&out)
+            .args(["--set", "warmup_episodes=1", "--set", "hidden=32", "--set", "horizon=30"])
+            .args(["--set", "td3.batch_size=32", "--set", "bc.batch_size=32"])
+            .args(["--set", "bc.epochs=1", "--set", "bc.epoch_len=20", "--set", "bc.num_demos=2"])
+            .args(["--set", "bc.eval_episodes=1", "--set", "rft.pretrain_epochs=1"])
+            .args(["--set", "rft.pretrain_epoch_len=20", "--set", "iql.offline_updates=20"])
+            .args(["--set", "iql.batch_size=32"])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{algo}: {stderr}");
+        let eval = std::fs::read_to_string(out.join("eval.csv")).unwrap();
+        let steps: Vec<&str> = eval.lines().skip(1).map(|r| r.split(',').next().unwrap()).collect();
+        if algo == "bc" {
+            assert_eq!(steps, ["20"], "BC evaluates after each epoch of 20 updates");
+            assert!(out.join("bc_best.bpk").is_file() && out.join("DONE").is_file());
+        } else {
+            assert_eq!(steps, ["0", "30"], "{algo}");
+        }
+        assert_eq!(out.join("bc/DONE").is_file(), algo == "ibrl", "{algo}");
+        assert_eq!(out.join("pretrain.csv").is_file(), algo == "rft", "{algo}");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 }
 
 #[test]

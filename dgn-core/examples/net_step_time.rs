@@ -11,14 +11,14 @@ use std::time::Instant;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Distribution, Tensor};
-use dgn_core::nets::{NetPreset, NetsConfig};
+use dgn_core::nets::{NetsConfig, Preset};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let presets = match args.get(1).map(String::as_str) {
-        Some("paper") => vec![NetPreset::Paper],
-        Some("cpu") => vec![NetPreset::Cpu],
-        _ => vec![NetPreset::Cpu, NetPreset::Paper],
+        Some("paper") => vec![Preset::Paper],
+        Some("cpu") => vec![Preset::Cpu],
+        _ => vec![Preset::Cpu, Preset::Paper],
     };
     let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(30);
     let device = Device::flex().autodiff();

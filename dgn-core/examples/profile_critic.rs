@@ -6,12 +6,12 @@ use std::time::Instant;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Distribution, Tensor};
-use dgn_core::nets::{NetPreset, NetsConfig};
+use dgn_core::nets::{NetsConfig, Preset};
 
 fn main() {
     let preset = match std::env::args().nth(1).as_deref() {
-        Some("paper") => NetPreset::Paper,
-        _ => NetPreset::Cpu,
+        Some("paper") => Preset::Paper,
+        _ => Preset::Cpu,
     };
     let dev = Device::flex().autodiff();
     let plain = Device::flex();

@@ -7,14 +7,14 @@ use std::time::Instant;
 use burn::tensor::{Device, Distribution, Tensor};
 use dgn_core::fused::adam::AdamHyper;
 use dgn_core::fused::{FusedCritic, Params};
-use dgn_core::nets::{NetPreset, NetsConfig};
+use dgn_core::nets::{NetsConfig, Preset};
 use dgn_core::tensors::host;
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let preset = match args.next().as_deref() {
-        Some("paper") => NetPreset::Paper,
-        _ => NetPreset::Cpu,
+        Some("paper") => Preset::Paper,
+        _ => Preset::Cpu,
     };
     dgn_core::set_threads(args.next().and_then(|t| t.parse().ok()).unwrap_or(1));
     dgn_core::tune_allocator();

@@ -3,77 +3,32 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::bc::BcConfig;
 use crate::dgn::DgnConfig;
-use crate::exploration::NoiseKind;
-use crate::nets::{NetPreset, NetsConfig};
+use crate::ibrl::IbrlConfig;
+use crate::iql::IqlConfig;
+use crate::nets::{NetsConfig, Preset};
 use crate::replay::ReplayConfig;
+use crate::rft::RftConfig;
 use crate::td3::Td3Config;
 
-/// The learning algorithm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Algo {
-    /// TD3 + critic ensemble + 50/50 demo batches, isotropic `N(0, 0.1²)` exploration.
-    Rlpd,
-    /// RLPD with Data-Guided Noise (paper §3).
-    Dgn,
-}
-
-impl Algo {
-    pub fn name(self) -> &'static str {
-        match self {
-            Algo::Rlpd => "rlpd",
-            Algo::Dgn => "dgn",
-        }
-    }
-
-    pub fn parse(s: &str) -> Result<Algo, String> {
-        match s {
-            "rlpd" => Ok(Algo::Rlpd),
-            "dgn" => Ok(Algo::Dgn),
-            _ => Err(format!("unknown algorithm {s:?}; expected rlpd or dgn")),
-        }
-    }
-
-    pub fn noise(self) -> NoiseKind {
-        match self {
-            Algo::Rlpd => NoiseKind::Gaussian,
-            Algo::Dgn => NoiseKind::Dgn,
-        }
-    }
-}
-
-/// Network sizes, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Preset {
-    /// The official sizes (3×1024 actor and critics).
-    Paper,
-    /// 3×256 actor and critics, for 2-core CPUs (see [`NetsConfig::cpu`]).
-    Cpu,
-}
-
-impl Preset {
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Paper => "paper",
-            Preset::Cpu => "cpu",
-        }
-    }
-
-    pub fn parse(s: &str) -> Result<Preset, String> {
-        match s {
-            "paper" => Ok(Preset::Paper),
-            "cpu" => Ok(Preset::Cpu),
-            _ => Err(format!("unknown preset {s:?}; expected paper or cpu")),
-        }
-    }
-
-    pub fn nets(self, obs_dim: usize, action_dim: usize) -> NetsConfig {
-        match self {
-            Preset::Paper => NetsConfig::preset(NetPreset::Paper, obs_dim, action_dim),
-            Preset::Cpu => NetsConfig::preset(NetPreset::Cpu, obs_dim, action_dim),
-        }
+named_enum! {
+    "algorithm";
+    /// The learning algorithm. Each is a config of the same loop; the one-line differences:
+    pub enum Algo {
+        /// TD3 + 5-critic ensemble + 50/50 demo batches, `N(0, 0.1²)` exploration.
+        Rlpd = "rlpd",
+        /// RLPD exploring with Data-Guided Noise `N(0, Σ_φ(s))` (paper §3).
+        Dgn = "dgn",
+        /// TD3 that acts and bootstraps with a soft choice between its actor and a frozen BC
+        /// policy, by the target critic.
+        Ibrl = "ibrl",
+        /// TD3 from a BC-pretrained actor, with a ratio-weighted BC term in the actor loss.
+        Rft = "rft",
+        /// Implicit Q-learning: 25k offline updates on the demos, then online fine-tuning.
+        Iql = "iql",
+        /// Behaviour cloning only (also IBRL's reference policy).
+        Bc = "bc",
     }
 }
 
@@ -121,9 +76,16 @@ pub struct TrainConfig {
     pub checkpoint_every: u64,
     /// Std of the isotropic exploration noise (RLPD; the fork's fixed `BasicGaussian` 0.1).
     pub exploration_std: f64,
-    /// Overrides the preset's actor/critic hidden width (0 keeps the preset's).
+    /// Overrides the preset's actor/critic/BC hidden width (0 keeps the preset's).
     #[serde(default)]
     pub hidden: usize,
+    /// Dropout of the TD3 actor's hidden layers: 0 (RLPD, DGN, RFT) or IBRL's 0.5; DGN with 0.5
+    /// is the Fig. 4 variant on IBRL's architecture.
+    #[serde(default)]
+    pub actor_dropout: f64,
+    /// Overrides the covariance MLP's width (Fig. 7; 0 keeps 128).
+    #[serde(default)]
+    pub cov_hidden: usize,
     #[serde(default)]
     pub demos: DemoConfig,
     #[serde(default)]
@@ -132,6 +94,14 @@ pub struct TrainConfig {
     pub replay: ReplayConfig,
     #[serde(default)]
     pub dgn: DgnConfig,
+    #[serde(default)]
+    pub bc: BcConfig,
+    #[serde(default)]
+    pub ibrl: IbrlConfig,
+    #[serde(default)]
+    pub rft: RftConfig,
+    #[serde(default)]
+    pub iql: IqlConfig,
 }
 
 impl TrainConfig {
@@ -144,12 +114,17 @@ impl TrainConfig {
 
     /// The networks for an env's dimensions: the preset, with `hidden` applied.
     pub fn nets(&self, obs_dim: usize, action_dim: usize) -> NetsConfig {
-        let mut nets = self.preset.nets(obs_dim, action_dim);
+        let mut nets = NetsConfig::preset(self.preset, obs_dim, action_dim);
         if self.hidden > 0 {
             nets.actor.hidden = self.hidden;
             nets.critic.hidden = self.hidden;
             nets.bc.hidden = self.hidden;
         }
+        if self.cov_hidden > 0 {
+            nets.cov.hidden = self.cov_hidden;
+        }
+        nets.actor.dropout = self.actor_dropout;
+        nets.bc.dropout = self.bc.dropout;
         nets
     }
 
@@ -186,10 +161,24 @@ impl TrainConfig {
         need(self.dgn.update_every > 0, "dgn.update_every", "> 0");
         need(self.dgn.batch_size > 0, "dgn.batch_size", "> 0");
         need(
-            self.algo != Algo::Dgn || self.demos.num > 0,
+            self.algo == Algo::Rlpd || self.demos.num > 0,
             "demos.num",
-            "> 0 for DGN (it fits the demos)",
+            "> 0 for dgn, ibrl, rft, iql and bc (they learn from the demos)",
         );
+        need((0.0..1.0).contains(&self.actor_dropout), "actor_dropout", "in [0, 1)");
+        need((0.0..1.0).contains(&self.bc.dropout), "bc.dropout", "in [0, 1)");
+        let trains_bc =
+            self.algo == Algo::Bc || (self.algo == Algo::Ibrl && self.ibrl.bc_run.is_empty());
+        need(!trains_bc || self.bc.epochs > 0, "bc.epochs", "> 0");
+        need(!trains_bc || self.bc.epoch_len > 0, "bc.epoch_len", "> 0");
+        need(self.bc.batch_size > 0, "bc.batch_size", "> 0");
+        need(self.bc.grad_clip > 0.0, "bc.grad_clip", "> 0");
+        need(self.ibrl.beta >= 0.0, "ibrl.beta", "≥ 0");
+        need(self.rft.bc_coef >= 0.0, "rft.bc_coef", "≥ 0");
+        need(self.iql.batch_size > 0, "iql.batch_size", "> 0");
+        need(self.iql.update_every > 0, "iql.update_every", "> 0");
+        need(self.iql.expectile > 0.0 && self.iql.expectile < 1.0, "iql.expectile", "in (0, 1)");
+        need(self.iql.weight_clip > 0.0, "iql.weight_clip", "> 0");
         need(
             self.td3.mix_rate >= 1.0 || self.demos.num > 0,
             "demos.num",
@@ -267,6 +256,13 @@ mod tests {
         assert!(e.contains("`steps` must be > 0"), "{e}");
         let e = TrainConfig::from_toml(&MINIMAL.replace("\"dgn\"", "\"sac\"")).unwrap_err();
         assert!(e.contains("sac"), "{e}");
+        let e = TrainConfig::from_toml(&format!("{MINIMAL}\nactor_dropout = 1.0")).unwrap_err();
+        assert!(e.contains("`actor_dropout` must be in [0, 1)"), "{e}");
+        let e = TrainConfig::from_toml(&format!("{MINIMAL}\n[bc]\nepochz = 2")).unwrap_err();
+        assert!(e.contains("epochz"), "{e}");
+        let bc = MINIMAL.replace("\"dgn\"", "\"bc\"");
+        let e = TrainConfig::from_toml(&format!("{bc}\n[bc]\nepochs = 0")).unwrap_err();
+        assert!(e.contains("`bc.epochs` must be > 0"), "{e}");
     }
 
     #[test]

@@ -154,7 +154,7 @@ impl NoiseCovariance for CovNet {
 }
 
 /// What one refit did.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct RefitStats {
     /// Mean minibatch NLL of the first and of the last epoch.
     pub nll_first_epoch: f64,
@@ -234,6 +234,11 @@ impl DataGuidedNoise {
             demo_actions,
             pairs,
         }
+    }
+
+    /// The autodiff device the net trains on.
+    pub fn device(&self) -> &Device {
+        &self.device
     }
 
     /// Number of (state, expert action) pairs.

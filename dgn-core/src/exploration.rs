@@ -1,54 +1,133 @@
 //! The exploration action of paper eq. 1 / eq. 3: `aₜ = clamp(π_θ(sₜ) + εₜ, ±(1 − 1e-6))`, with
 //! `ε` never clipped itself (`learned_cov.py:169-218`, `ibrl_utils.py:92-125`). What differs
-//! between the methods is only where `ε` comes from.
+//! between the methods is only where the action comes from: one [`Exploration`] value, built
+//! from the config.
 
 use rand::Rng;
-use serde::{Deserialize, Serialize};
 
-use crate::dgn::{DataGuidedNoise, ShutOff};
+use crate::agent::Agent;
+use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
+use crate::fused::Params;
+use crate::ibrl::IbrlChoice;
 use crate::rng::fill_normal;
 use crate::td3::ACTION_LIMIT;
 
-/// Where the exploration noise comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum NoiseKind {
-    /// `N(0, σ² I)` with a fixed σ (RLPD and every baseline; the fork's `BasicGaussian`).
-    Gaussian,
-    /// DGN: `N(0, Σ_φ(s))`, with the §3.4 shut-off to `N(0, σ_off² I)`.
-    Dgn,
+/// How a training step picks its action.
+#[allow(clippy::large_enum_variant)] // one per run
+pub enum Exploration {
+    /// `μ(s) + σ·N(0, I)` (RLPD, RFT; the fork's `BasicGaussian`, σ = 0.1).
+    Gaussian { std: f64 },
+    /// DGN: `μ(s) + N(0, Σ_φ(s))`, refit every `update_every` steps, shut off to
+    /// `N(0, σ_off² I)` while the last 10 training episodes succeed ≥ 50 % (§3.4).
+    Dgn(Box<DataGuidedNoise>),
+    /// IBRL: the soft choice between `μ(s) + σ·N(0, I)` and `π_BC(s)` by the target critic.
+    Ibrl { choice: IbrlChoice, std: f64 },
+    /// IQL: a sample of its own Gaussian policy.
+    Policy,
 }
 
-/// Which noise the next action used (logged in `train.csv`).
+/// Which source the action of a step came from (logged in `train.csv`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NoiseUsed {
     Gaussian,
     Dgn,
     /// DGN shut off, isotropic noise instead.
     DgnShutOff,
+    /// IBRL chose the RL actor's (noisy) action.
+    IbrlRl,
+    /// IBRL chose the BC policy's action.
+    IbrlBc,
+    /// The policy's own sample (IQL).
+    Policy,
+}
+
+impl NoiseUsed {
+    /// The `noise` column of `train.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            NoiseUsed::Gaussian => "gaussian",
+            NoiseUsed::Dgn => "dgn",
+            NoiseUsed::DgnShutOff => "dgn_off",
+            NoiseUsed::IbrlRl | NoiseUsed::IbrlBc => "ibrl",
+            NoiseUsed::Policy => "policy",
+        }
+    }
+}
+
+impl Exploration {
+    /// The action for `obs`. `shutoff` is the run's window of training successes.
+    pub fn act(
+        &self,
+        agent: &mut Agent,
+        obs: &[f32],
+        shutoff: &ShutOff,
+        rng: &mut impl Rng,
+    ) -> (Vec<f32>, NoiseUsed) {
+        let d = agent.action_dim();
+        match self {
+            Exploration::Gaussian { std } => {
+                (perturb(&agent.act_mean(obs), &isotropic(*std, d, rng)), NoiseUsed::Gaussian)
+            }
+            Exploration::Dgn(model) if !shutoff.is_off() => {
+                (perturb(&agent.act_mean(obs), &model.sample(obs, rng)), NoiseUsed::Dgn)
+            }
+            Exploration::Dgn(model) => {
+                let eps = isotropic(model.cfg.post_shutoff_std, d, rng);
+                (perturb(&agent.act_mean(obs), &eps), NoiseUsed::DgnShutOff)
+            }
+            Exploration::Ibrl { choice, std } => {
+                let a_rl = perturb(&agent.act_mean(obs), &isotropic(*std, d, rng));
+                let td3 = agent.td3_mut().expect("IBRL runs on the TD3 agent");
+                let (m, k) = (td3.critic.members(), td3.cfg.target_subset);
+                let min_q = |pair: &[i64], o: &[f32], a: &[f32]| {
+                    td3.min_q(Params::Target, pair, o, a, a.len() / d)
+                };
+                let (a, bc) = choice.select(obs, &a_rl, (m, k), rng, min_q);
+                (a, if bc { NoiseUsed::IbrlBc } else { NoiseUsed::IbrlRl })
+            }
+            Exploration::Policy => (agent.sample_action(obs, rng), NoiseUsed::Policy),
+        }
+    }
+
+    /// DGN's eq. 2 refit against the current actor, every `update_every` env steps from step
+    /// 0; `None` for the other methods and the steps between. `rng` shuffles; `seed` seeds the
+    /// dropout masks.
+    pub fn maybe_refit(
+        &mut self,
+        agent: &Agent,
+        step: u64,
+        rng: &mut impl Rng,
+        seed: u64,
+    ) -> Option<RefitStats> {
+        let Exploration::Dgn(model) = self else { return None };
+        if !step.is_multiple_of(model.cfg.update_every) {
+            return None;
+        }
+        let actor = agent.td3().expect("DGN runs on the TD3 agent").actor_eval();
+        let device = model.device().clone();
+        Some(crate::rng::with_burn_rng(&device, seed, || model.refit(actor, rng)))
+    }
+
+    /// The DGN model, if this is DGN.
+    pub fn dgn(&self) -> Option<&DataGuidedNoise> {
+        match self {
+            Exploration::Dgn(m) => Some(m),
+            _ => None,
+        }
+    }
+
+    pub fn dgn_mut(&mut self) -> Option<&mut DataGuidedNoise> {
+        match self {
+            Exploration::Dgn(m) => Some(m),
+            _ => None,
+        }
+    }
 }
 
 /// `clamp(μ + ε, ±(1 − 1e-6))`.
 pub fn perturb(mu: &[f32], eps: &[f32]) -> Vec<f32> {
     let lim = ACTION_LIMIT as f32;
     mu.iter().zip(eps).map(|(m, e)| (m + e).clamp(-lim, lim)).collect()
-}
-
-/// Draws `ε` for state `obs`: DGN's learned noise unless it is shut off, else `σ · N(0, I)`.
-pub fn noise(
-    dgn: Option<(&DataGuidedNoise, &ShutOff)>,
-    gaussian_std: f64,
-    obs: &[f32],
-    action_dim: usize,
-    rng: &mut impl Rng,
-) -> (Vec<f32>, NoiseUsed) {
-    match dgn {
-        Some((model, shutoff)) if !shutoff.is_off() => (model.sample(obs, rng), NoiseUsed::Dgn),
-        Some((model, _)) => {
-            (isotropic(model.cfg.post_shutoff_std, action_dim, rng), NoiseUsed::DgnShutOff)
-        }
-        None => (isotropic(gaussian_std, action_dim, rng), NoiseUsed::Gaussian),
-    }
 }
 
 /// `σ · z`, `z ~ N(0, I_d)`.

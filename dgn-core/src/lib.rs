@@ -5,12 +5,14 @@
 //!
 //! | paper | file |
 //! |---|---|
-//! | eq. 1 / eq. 3, `aₜ = π_θ(sₜ) + εₜ` | [`exploration`] |
+//! | eq. 1 / eq. 3, `aₜ = π_θ(sₜ) + εₜ`, one [`exploration::Exploration`] per method | [`exploration`] |
 //! | §3.2, `Σ_φ = A_φ A_φᵀ` from raw outputs, the Gaussian log-density | [`mvn`] |
 //! | §3.2, the covariance network | [`nets`] (`CovMlp`, `GlobalCov`) |
 //! | eq. 2, the NLL fit every 1000 steps; eq. 3's sampling; §3.4 shut-off | [`dgn`] |
 //! | the RLPD/TD3 base DGN modifies | [`td3`], [`replay`]; its critic's fast path [`fused`] |
-//! | the training loop, evaluation, checkpoints | [`train`] |
+//! | the baselines: BC, IBRL's soft choice, RFT's BC term, IQL | [`bc`], [`ibrl`], [`rft`], [`iql`] |
+//! | each method's learner behind one type | [`agent`] |
+//! | the training loop; evaluation and warm-up episodes | [`train`]; [`rollout`] |
 //!
 //! * [`mvn`]: the multivariate normal `N(μ, L Lᵀ)` built from raw network outputs, with a
 //!   hand-written forward substitution and plain-`f64` references.
@@ -21,16 +23,68 @@
 //!   and backward passes on `gemm` with one-pass Adam and Polyak, tested against burn's
 //!   autodiff (`td3.learner = "burn"`).
 
+/// A fieldless enum (`named_enum! { "what it is"; enum … }`) with one lowercase name per variant: serde (de)serialises it by that name,
+/// `name()` returns it and `parse()` reads it back with an error listing every name, from one
+/// list instead of hand-written pairs.
+macro_rules! named_enum {
+    ($what:literal; $(#[$m:meta])* $vis:vis enum $ty:ident {
+        $($(#[$vm:meta])* $var:ident = $name:literal,)+
+    }) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+        $vis enum $ty {
+            $($(#[$vm])* #[serde(rename = $name)] $var,)+
+        }
+        impl $ty {
+            /// Every variant, in declaration order.
+            pub const ALL: &'static [$ty] = &[$($ty::$var),+];
+            /// The name used in configs and on the command line.
+            pub fn name(self) -> &'static str {
+                match self { $($ty::$var => $name,)+ }
+            }
+            /// The variant called `s`; the error lists the names.
+            pub fn parse(s: &str) -> Result<$ty, String> {
+                match s {
+                    $($name => Ok($ty::$var),)+
+                    _ => Err(format!(
+                        concat!("unknown ", $what, " {:?}; expected one of: {}"),
+                        s,
+                        [$($name),+].join(", ")
+                    )),
+                }
+            }
+        }
+        impl std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+        impl std::str::FromStr for $ty {
+            type Err = String;
+            fn from_str(s: &str) -> Result<$ty, String> {
+                $ty::parse(s)
+            }
+        }
+    };
+}
+
+pub mod agent;
+pub mod bc;
+pub mod checkpoint;
 pub mod config;
 pub mod dgn;
 pub mod env;
 pub mod exploration;
 pub mod fused;
+pub mod ibrl;
+pub mod iql;
 pub mod mvn;
 pub mod nets;
 pub mod polyak;
 pub mod replay;
+pub mod rft;
 pub mod rng;
+pub mod rollout;
 pub mod td3;
 pub mod tensors;
 pub mod train;
@@ -38,9 +92,10 @@ pub mod trajectory;
 
 /// The burn version the nets are built with, for callers that touch modules or devices.
 pub use burn;
-pub use config::{Algo, Preset, TrainConfig};
+pub use config::{Algo, TrainConfig};
 pub use env::{Env, Step};
 pub use mvn::MultivariateNormal;
+pub use nets::Preset;
 pub use trajectory::Trajectory;
 
 /// `n`, or the machine's available parallelism for 0.

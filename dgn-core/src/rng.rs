@@ -20,12 +20,15 @@ pub enum Stream {
     Refit = 4,
     /// Warm-up episodes' random actions (counter: warm-up episode).
     WarmUp = 5,
-    /// Evaluation reset seeds (counter: evaluation round).
+    /// IBRL's choices during evaluation episodes (counter: `round · episodes + episode`).
     Eval = 6,
     /// Network initialisation.
     Init = 7,
     /// Environment reset seeds of warm-up episodes (counter: warm-up episode).
     WarmUpReset = 8,
+    /// Minibatches and dropout of pretraining: BC epochs, RFT's actor pretraining, IQL's offline
+    /// updates (counter: gradient step).
+    Pretrain = 9,
 }
 
 /// SplitMix64's finaliser: a bijective 64-bit mix with full avalanche.

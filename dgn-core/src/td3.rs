@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use crate::fused::actor::FusedActor;
 use crate::fused::adam::AdamHyper;
 use crate::fused::{FusedCritic, Params};
-use crate::nets::{Actor, CriticEnsemble, NetsConfig};
+use crate::nets::{dropout_masks, Actor, CriticEnsemble, NetsConfig};
 use crate::replay::{Batch, EpisodeReplay};
 use crate::rng::fill_normal;
 use crate::tensors::{host, matrix, scalar};
@@ -78,6 +78,10 @@ pub struct Td3Config {
     pub mix_rate: f64,
     /// How the critic and the actor are trained: `"fused"` (fast) or `"burn"` (the reference).
     pub learner: Learner,
+    /// An actor with dropout keeps it in the target actor's bootstrap forward: the official
+    /// target is a deep copy never put in eval mode (`q_agent.py:84-85, :423`). Only matters
+    /// with `actor_dropout > 0` (IBRL, DGN's Fig. 4 variant).
+    pub target_actor_dropout: bool,
 }
 
 impl Default for Td3Config {
@@ -95,6 +99,7 @@ impl Default for Td3Config {
             smoothing_clip: 0.3,
             mix_rate: 0.5,
             learner: Learner::Fused,
+            target_actor_dropout: true,
         }
     }
 }
@@ -106,6 +111,27 @@ pub struct UpdateStats {
     pub actor_loss: f64,
     /// Mean online `Q(s, a)` over members and batch.
     pub q_mean: f64,
+}
+
+/// How the TD target picks the next action (`bootstrap_method`, `q_agent.py:442-449`).
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // one per agent
+pub enum Bootstrap {
+    /// `a' = clamp(μ̄(s') + clip(ε))`: TD3, RLPD, DGN and RFT.
+    Rl,
+    /// IBRL: a soft choice between that and the frozen BC policy's `π_BC(s')` ([`crate::ibrl`]).
+    Ibrl(crate::ibrl::IbrlChoice),
+}
+
+/// RFT's behaviour-cloning term in the actor loss: `coef · mean_B ‖clamp(μ(s)) − a‖²` on its own
+/// demo batch (`q_agent.py:542-592`).
+#[derive(Debug, Clone, Copy)]
+pub struct BcTerm<'a> {
+    pub obs: &'a [f32],
+    pub actions: &'a [f32],
+    pub rows: usize,
+    /// `bc_loss_coef · ratio`.
+    pub coef: f64,
 }
 
 /// The critic ensemble, its target and its optimiser, on one of the two [`Learner`]s.
@@ -189,6 +215,7 @@ pub struct Td3Agent {
     pub cfg: Td3Config,
     pub actor: Policy,
     pub critic: Critic,
+    pub bootstrap: Bootstrap,
     /// Plain-device copy of the online actor for rollouts and DGN's deltas, refreshed after
     /// every actor step.
     actor_eval: Actor,
@@ -234,7 +261,17 @@ impl Td3Agent {
             Some(Ok(f)) => Policy::Fused(Box::new(f)),
             _ => Policy::Burn { target: actor.valid(), online: actor, opt: adam.init() },
         };
-        Self { actor, critic, actor_eval, cfg, device: device.clone(), plain, obs_dim, action_dim }
+        Self {
+            actor,
+            critic,
+            bootstrap: Bootstrap::Rl,
+            actor_eval,
+            cfg,
+            device: device.clone(),
+            plain,
+            obs_dim,
+            action_dim,
+        }
     }
 
     pub fn device(&self) -> &Device {
@@ -301,39 +338,82 @@ impl Td3Agent {
     /// The TD target `y = Rₙ + bootstrap · min_{j∈K} Q̄ⱼ(s', a')`, with one random subset `K`
     /// for the whole batch (`critic.py:269-277`). Only the drawn members are evaluated: the
     /// official code evaluates all 5 and indexes; the values are the same, at 2/5 of the work.
+    ///
+    /// Draws, in order: the smoothing noise; the target actor's dropout masks (if any); for
+    /// IBRL the scoring pair and the choices; then `K`.
     pub fn td_target(&mut self, b: &Batch, rng: &mut impl Rng) -> Vec<f32> {
         let n = b.size;
         let noise = self.smoothing_noise(rng, n);
-        let subset = choose_subset(rng, self.critic.members(), self.cfg.target_subset);
-        let mu_next = match &mut self.actor {
-            Policy::Burn { target, .. } => {
-                host(target.forward(matrix(&b.next_obs, n, self.obs_dim, &self.plain)))
-            }
-            Policy::Fused(f) => f.forward(Params::Target, &b.next_obs, n),
-        };
+        let mu_next = self.target_mu(&b.next_obs, n, rng);
         let lim = ACTION_LIMIT as f32;
-        let a_next: Vec<f32> =
+        let a_rl: Vec<f32> =
             mu_next.iter().zip(&noise).map(|(m, z)| (m + z).clamp(-lim, lim)).collect();
-        let q_next = match &mut self.critic {
-            Critic::Burn { target, .. } => {
-                let k = subset.len();
-                let idx = Tensor::<1, Int>::from_data(TensorData::new(subset, [k]), &self.plain);
-                let next = matrix(&b.next_obs, n, self.obs_dim, &self.plain);
-                let a_next = matrix(&a_next, n, self.action_dim, &self.plain);
-                host(target.select_members(idx).forward(next, a_next))
+        let a_next = match self.bootstrap.clone() {
+            Bootstrap::Rl => a_rl,
+            Bootstrap::Ibrl(choice) => {
+                let a_bc = choice.bc_actions(&b.next_obs, n, &self.plain);
+                let pair = choose_subset(rng, self.critic.members(), self.cfg.target_subset);
+                let q_rl = self.min_q(Params::Target, &pair, &b.next_obs, &a_rl, n);
+                let q_bc = self.min_q(Params::Target, &pair, &b.next_obs, &a_bc, n);
+                let use_bc = choice.choose(&q_rl, &q_bc, rng);
+                crate::ibrl::pick_rows(&a_rl, &a_bc, &use_bc, self.action_dim)
+            }
+        };
+        let subset = choose_subset(rng, self.critic.members(), self.cfg.target_subset);
+        let q_min = self.min_q(Params::Target, &subset, &b.next_obs, &a_next, n);
+        (0..n).map(|i| b.rewards[i] + b.bootstrap[i] * q_min[i]).collect()
+    }
+
+    /// `μ̄(s')` of the target actor, with fresh dropout masks when the actor has dropout and
+    /// `target_actor_dropout` is on.
+    fn target_mu(&mut self, obs: &[f32], n: usize, rng: &mut impl Rng) -> Vec<f32> {
+        match &mut self.actor {
+            Policy::Burn { target, .. } => {
+                let x = matrix(obs, n, self.obs_dim, &self.plain);
+                let p = target.dropout_prob();
+                if p > 0.0 && self.cfg.target_actor_dropout {
+                    let (w, l) = (target.hidden_width(), target.hidden.len());
+                    let masks = dropout_masks(rng, p, n, w, l, &self.plain);
+                    host(target.forward_with_masks(x, &masks))
+                } else {
+                    host(target.forward(x))
+                }
+            }
+            Policy::Fused(f) => f.forward(Params::Target, obs, n),
+        }
+    }
+
+    /// `min_{j ∈ members} Qⱼ(s, a)` per row, of the online or the target critic.
+    pub fn min_q(
+        &mut self,
+        which: Params,
+        members: &[i64],
+        obs: &[f32],
+        actions: &[f32],
+        n: usize,
+    ) -> Vec<f32> {
+        let q = match &mut self.critic {
+            Critic::Burn { online, target, .. } => {
+                let net = match which {
+                    Params::Online => online.valid(),
+                    Params::Target => target.clone(),
+                };
+                let k = members.len();
+                let idx = Tensor::<1, Int>::from_data(
+                    TensorData::new(members.to_vec(), [k]),
+                    &self.plain,
+                );
+                let s = matrix(obs, n, self.obs_dim, &self.plain);
+                let a = matrix(actions, n, self.action_dim, &self.plain);
+                host(net.select_members(idx).forward(s, a))
             }
             Critic::Fused(f) => {
-                let x = concat_rows(&b.next_obs, self.obs_dim, &a_next, self.action_dim);
-                let members: Vec<usize> = subset.iter().map(|&k| k as usize).collect();
-                f.q_values(Params::Target, &members, &x, n)
+                let x = concat_rows(obs, self.obs_dim, actions, self.action_dim);
+                let members: Vec<usize> = members.iter().map(|&k| k as usize).collect();
+                f.q_values(which, &members, &x, n)
             }
         }; // [K, n]
-        (0..n)
-            .map(|i| {
-                let q_min = q_next.iter().skip(i).step_by(n).fold(f32::INFINITY, |a, &q| a.min(q));
-                b.rewards[i] + b.bootstrap[i] * q_min
-            })
-            .collect()
+        (0..n).map(|i| q.iter().skip(i).step_by(n).fold(f32::INFINITY, |a, &q| a.min(q))).collect()
     }
 
     /// One critic step on `b`; returns `(loss, mean Q)`.
@@ -370,6 +450,12 @@ impl Td3Agent {
     /// One actor step on `b`: `−mean min_j Qⱼ(s, clamp_ST(μ(s) + ε))`, through a frozen critic
     /// so only the actor gets gradients.
     pub fn update_actor(&mut self, b: &Batch, rng: &mut impl Rng) -> f64 {
+        self.update_actor_with(b, rng, None)
+    }
+
+    /// [`update_actor`](Self::update_actor) plus RFT's BC term on its own batch, when given.
+    /// Draws the smoothing noise, then the online actor's dropout masks (if any).
+    pub fn update_actor_with(&mut self, b: &Batch, rng: &mut impl Rng, bc: Option<BcTerm>) -> f64 {
         let n = b.size;
         let noise = self.smoothing_noise(rng, n);
         let (lr, tau, lim) = (self.cfg.actor_lr, self.cfg.tau, ACTION_LIMIT as f32);
@@ -385,30 +471,70 @@ impl Td3Agent {
         };
         let loss = match &mut self.actor {
             Policy::Fused(f) => {
-                let mu = f.forward(Params::Online, &b.obs, n);
-                let a: Vec<f32> = mu.iter().zip(&noise).map(|(m, z)| m + z).collect();
-                let (loss, da) = critic_grad(&mut self.critic, &a);
-                f.step(&b.obs, &da, lr, tau);
+                // One forward over [b.obs; bc.obs]: rows are independent, so the first n are the
+                // RL batch's μ.
+                let mut obs = b.obs.clone();
+                if let Some(t) = &bc {
+                    obs.extend_from_slice(t.obs);
+                }
+                let rows = n + bc.map_or(0, |t| t.rows);
+                let mu = f.forward(Params::Online, &obs, rows);
+                let split = n * self.action_dim;
+                let a: Vec<f32> = mu[..split].iter().zip(&noise).map(|(m, z)| m + z).collect();
+                let (mut loss, mut da) = critic_grad(&mut self.critic, &a);
+                if let Some(t) = bc {
+                    let (bc_loss, d_bc) = bc_mse_grad(&mu[split..], t.actions, t.rows);
+                    loss += t.coef * bc_loss;
+                    da.extend(d_bc.iter().map(|g| g * t.coef as f32));
+                }
+                f.step(&obs, &da, lr, tau);
                 loss
             }
             Policy::Burn { online, target, opt } => {
                 let obs = matrix(&b.obs, n, self.obs_dim, &self.device);
-                let a =
-                    online.forward(obs.clone()) + matrix(&noise, n, self.action_dim, &self.device);
+                let masks = |rows: usize, rng: &mut _| {
+                    let p = online.dropout_prob();
+                    (p > 0.0).then(|| {
+                        let (w, l) = (online.hidden_width(), online.hidden.len());
+                        dropout_masks(rng, p, rows, w, l, &self.device)
+                    })
+                };
+                let forward = |net: &Actor, x: Tensor<2>, m: Option<Vec<Tensor<2>>>| match m {
+                    Some(m) => net.forward_with_masks(x, &m),
+                    None => net.forward(x),
+                };
+                let m = masks(n, rng);
+                let a = forward(online, obs.clone(), m)
+                    + matrix(&noise, n, self.action_dim, &self.device);
+                let bc_loss = bc.map(|t| {
+                    let m = masks(t.rows, rng);
+                    let mu = forward(online, matrix(t.obs, t.rows, self.obs_dim, &self.device), m);
+                    let act = matrix(t.actions, t.rows, self.action_dim, &self.device);
+                    let mse = (mu.clamp(-ACTION_LIMIT, ACTION_LIMIT) - act).square().sum();
+                    mse.div_scalar(t.rows as f64).mul_scalar(t.coef)
+                });
                 let (loss, grads) = match &mut self.critic {
                     Critic::Burn { online: q, .. } => {
                         // Straight-through clamp: the forward value is clamped, the gradient
                         // passes unchanged.
                         let a =
                             a.clone() + (a.clone().clamp(-ACTION_LIMIT, ACTION_LIMIT) - a).detach();
-                        let loss = -q.valid().forward(obs, a).min_dim(0).mean();
+                        let mut loss = -q.valid().forward(obs, a).min_dim(0).mean();
+                        if let Some(bc) = bc_loss {
+                            loss = loss + bc;
+                        }
                         (scalar(loss.clone().detach()), loss.backward())
                     }
                     critic => {
                         // `Σ a·∂L/∂a` carries the critic's gradient into the actor.
-                        let (loss, da) = critic_grad(critic, &host(a.clone()));
+                        let (mut loss, da) = critic_grad(critic, &host(a.clone()));
                         let da = matrix(&da, n, self.action_dim, &self.device);
-                        (loss, (a * da).sum().backward())
+                        let mut surrogate = (a * da).sum();
+                        if let Some(bc) = bc_loss {
+                            loss += scalar(bc.clone().detach());
+                            surrogate = surrogate + bc;
+                        }
+                        (loss, surrogate.backward())
                     }
                 };
                 let grads = GradientsParams::from_grads(grads, &*online);
@@ -417,6 +543,36 @@ impl Td3Agent {
                 let old = std::mem::replace(target, online.valid());
                 *target = crate::polyak::soft_update(old, &*online, tau);
                 loss
+            }
+        };
+        self.refresh_eval();
+        loss
+    }
+
+    /// One behaviour-cloning step of the actor alone, `mean_B ‖clamp(μ(s)) − a‖²`
+    /// (`q_agent.py:509-529, 643-657`), leaving the target actor where it is: RFT's pretraining.
+    /// Returns the loss.
+    pub fn pretrain_actor_step(&mut self, obs: &[f32], actions: &[f32], rows: usize) -> f64 {
+        let lr = self.cfg.actor_lr;
+        let loss = match &mut self.actor {
+            Policy::Fused(f) => {
+                let mu = f.forward(Params::Online, obs, rows);
+                let (loss, d_mu) = bc_mse_grad(&mu, actions, rows);
+                f.step_untargeted(obs, &d_mu, lr, None);
+                loss
+            }
+            Policy::Burn { online, target, opt } => {
+                let mu = online.forward(matrix(obs, rows, self.obs_dim, &self.device));
+                let act = matrix(actions, rows, self.action_dim, &self.device);
+                let loss = (mu.clamp(-ACTION_LIMIT, ACTION_LIMIT) - act)
+                    .square()
+                    .sum()
+                    .div_scalar(rows as f64);
+                let value = scalar(loss.clone().detach());
+                let grads = GradientsParams::from_grads(loss.backward(), &*online);
+                let placeholder = target.clone();
+                *online = opt.step(lr, std::mem::replace(online, placeholder), grads);
+                value
             }
         };
         self.refresh_eval();
@@ -432,6 +588,20 @@ impl Td3Agent {
         rng: &mut impl Rng,
         batch: &mut Batch,
     ) -> UpdateStats {
+        let mut stats = self.critic_updates(replay, demos, rng, batch);
+        stats.actor_loss = self.update_actor(batch, rng);
+        stats
+    }
+
+    /// The critic half of [`rl_train`](Self::rl_train); `batch` is left holding the last batch,
+    /// on which the actor step follows.
+    pub fn critic_updates(
+        &mut self,
+        replay: &EpisodeReplay,
+        demos: Option<&EpisodeReplay>,
+        rng: &mut impl Rng,
+        batch: &mut Batch,
+    ) -> UpdateStats {
         let mut stats = UpdateStats::default();
         let k = self.cfg.num_critic_update;
         for _ in 0..k {
@@ -440,7 +610,6 @@ impl Td3Agent {
             stats.critic_loss += loss / k as f64;
             stats.q_mean += q / k as f64;
         }
-        stats.actor_loss = self.update_actor(batch, rng);
         stats
     }
 
@@ -512,6 +681,28 @@ impl Td3Agent {
         self.refresh_eval();
         Ok(())
     }
+}
+
+/// `(mean_B ‖clamp(μ) − a‖², its gradient in μ)`; the clamp passes no gradient where it binds,
+/// as torch's `clamp` does.
+pub fn bc_mse_grad(mu: &[f32], actions: &[f32], rows: usize) -> (f64, Vec<f32>) {
+    let lim = ACTION_LIMIT as f32;
+    let scale = 2.0 / rows as f32;
+    let mut loss = 0f64;
+    let grad = mu
+        .iter()
+        .zip(actions)
+        .map(|(&m, &a)| {
+            let c = m.clamp(-lim, lim);
+            loss += ((c - a) as f64).powi(2);
+            if m.abs() < lim {
+                scale * (c - a)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    (loss / rows as f64, grad)
 }
 
 /// Rows `[a_i, b_i]` of two row-major matrices with `da` and `db` columns.
@@ -605,6 +796,83 @@ mod tests {
             assert!((y[i] - want).abs() < 1e-5, "row {i}: {} vs {want}", y[i]);
         }
         assert!(differs_from_min5, "the subset min should differ from the min over all 5");
+    }
+
+    /// IBRL's bootstrap replayed by hand from the same draws: smoothing noise, the scoring pair,
+    /// one uniform per row for the soft choice, then a *second* pair for the value (digest §3).
+    #[test]
+    fn ibrl_bootstrap_chooses_with_one_pair_and_values_with_another() {
+        let mut ag = agent();
+        let plain = Device::flex();
+        let bc = crate::rng::with_burn_rng(&plain, 4, || {
+            crate::nets::ActorConfig::new(4, 2).with_hidden(16).init(&plain)
+        });
+        let choice = crate::ibrl::IbrlChoice { bc, beta: 10.0, greedy: false };
+        ag.bootstrap = Bootstrap::Ibrl(choice.clone());
+        let (n, b) = (64, batch(64));
+        let y = ag.td_target(&b, &mut stream_rng(6, Stream::Update, 0));
+        let mut r = stream_rng(6, Stream::Update, 0);
+        let noise = ag.smoothing_noise(&mut r, n);
+        let next = matrix(&b.next_obs, n, 4, &plain);
+        let a_rl = host(
+            (ag.actor_target().forward(next.clone()) + matrix(&noise, n, 2, &plain))
+                .clamp(-ACTION_LIMIT, ACTION_LIMIT),
+        );
+        let a_bc = host(choice.bc.forward(next.clone()));
+        let q = |a: &[f32]| host(ag.critic_target().forward(next.clone(), matrix(a, n, 2, &plain)));
+        let (q_rl, q_bc) = (q(&a_rl), q(&a_bc)); // [5, n]
+        let pmin =
+            |q: &[f32], p: &[i64], i: usize| q[p[0] as usize * n + i].min(q[p[1] as usize * n + i]);
+        let pair = choose_subset(&mut r, 5, 2);
+        let use_bc: Vec<bool> = (0..n)
+            .map(|i| r.random::<f64>() < choice.p_bc(pmin(&q_rl, &pair, i), pmin(&q_bc, &pair, i)))
+            .collect();
+        let value_pair = choose_subset(&mut r, 5, 2);
+        assert!(use_bc.iter().any(|u| *u) && use_bc.iter().any(|u| !*u), "{use_bc:?}");
+        let mut pair_matters = false;
+        for i in 0..n {
+            let qc = if use_bc[i] { &q_bc } else { &q_rl };
+            let want = b.rewards[i] + b.bootstrap[i] * pmin(qc, &value_pair, i);
+            assert!((y[i] - want).abs() < 1e-5, "row {i}: {} vs {want}", y[i]);
+            let with_first = b.rewards[i] + b.bootstrap[i] * pmin(qc, &pair, i);
+            pair_matters |= value_pair != pair && (with_first - want).abs() > 1e-6;
+        }
+        assert!(pair_matters || value_pair == pair, "the value must come from the second pair");
+    }
+
+    /// With actor dropout (IBRL's 0.5) the target actor keeps dropout in the bootstrap, with
+    /// masks drawn right after the smoothing noise; `target_actor_dropout = false` turns it off.
+    #[test]
+    fn target_actor_keeps_dropout_in_the_bootstrap() {
+        let dev = Device::flex().autodiff();
+        let mut nets = NetsConfig::cpu(4, 2);
+        nets.actor.hidden = 16;
+        nets.critic.hidden = 16;
+        nets.actor.dropout = 0.5;
+        let mk = |on| {
+            let cfg = Td3Config { target_actor_dropout: on, ..Default::default() };
+            crate::rng::with_burn_rng(&dev, 9, || Td3Agent::new(cfg, &nets, &dev))
+        };
+        let (mut on, mut off) = (mk(true), mk(false));
+        assert!(matches!(on.actor, Policy::Burn { .. }), "a dropout actor trains on burn");
+        let (n, b) = (32, batch(32));
+        let plain = Device::flex();
+        let y_on = on.td_target(&b, &mut stream_rng(1, Stream::Update, 0));
+        let y_off = off.td_target(&b, &mut stream_rng(1, Stream::Update, 0));
+        let mut r = stream_rng(1, Stream::Update, 0);
+        let noise = on.smoothing_noise(&mut r, n);
+        let masks = dropout_masks(&mut r, 0.5, n, 16, 3, &plain);
+        let subset = choose_subset(&mut r, 5, 2);
+        let next = matrix(&b.next_obs, n, 4, &plain);
+        let mu = on.actor_target().forward_with_masks(next.clone(), &masks);
+        let a = (mu + matrix(&noise, n, 2, &plain)).clamp(-ACTION_LIMIT, ACTION_LIMIT);
+        let q = host(on.critic_target().forward(next, a));
+        for i in 0..n {
+            let want = b.rewards[i]
+                + b.bootstrap[i] * q[subset[0] as usize * n + i].min(q[subset[1] as usize * n + i]);
+            assert!((y_on[i] - want).abs() < 1e-5, "row {i}: {} vs {want}", y_on[i]);
+        }
+        assert_ne!(y_on, y_off);
     }
 
     #[test]

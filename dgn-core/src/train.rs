@@ -1,13 +1,17 @@
-//! The training loop (`train_rl.py:328-526` of the official code), top to bottom:
+//! The training loop shared by every method (`train_rl.py:328-526` of the official code, and
+//! `train_iql.py` for IQL). A method is a config: it picks the [`Agent`], the [`Exploration`],
+//! an optional pretraining phase and the warm-up policy. [`train`] reads top to bottom:
 //!
-//! 1. Demos go into the main replay and a frozen demo buffer, cut at their first reward; DGN
-//!    keeps the full demos for its fit.
-//! 2. Warm-up: `warmup_episodes` uniform-random episodes into the replay, not counted as steps.
-//! 3. For each env step: evaluate every `eval_every` steps; refit DGN every 1000 steps from
-//!    step 0; act `clamp(μ(s) + ε)`; store finished episodes; every 2 steps one `rl_train`.
-//! 4. Checkpoints at episode ends, written atomically; `resume` continues bit-for-bit.
+//! 1. Build (or restore from the latest checkpoint) the agent, exploration and replay. The demos
+//!    go into the replay and a frozen demo buffer, cut at their first reward.
+//! 2. Pretrain: IBRL's BC policy, RFT's actor BC, IQL's offline updates (none for RLPD/DGN).
+//! 3. Warm-up: `warmup_episodes` episodes into the replay (random; IBRL's BC policy; RFT's
+//!    pretrained actor), not counted as steps.
+//! 4. For each env step: evaluate every `eval_every` steps; DGN refits every 1000 steps; act;
+//!    step; store finished episodes; update every `update_every` steps; log; checkpoint.
 //!
 //! All randomness is counter-based ([`crate::rng`]), so a resumed run needs only the counters.
+//! `algo = "bc"` runs [`behaviour_cloning`] alone.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufRead, BufReader, BufWriter, Write};
@@ -17,35 +21,25 @@ use std::time::Instant;
 use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::Device;
-use rand::RngExt;
-use serde::{Deserialize, Serialize};
 
+use crate::agent::{Agent, AgentStats, Batches};
+use crate::bc::{BcLearner, BcSelect, DemoPairs};
+use crate::checkpoint::{self, Counters};
 use crate::config::{Algo, TrainConfig};
-use crate::dgn::{CovNet, DataGuidedNoise, RefitStats, ShutOff};
+use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
 use crate::env::Env;
-use crate::exploration::{noise, perturb, NoiseUsed};
-use crate::nets::NetsConfig;
-use crate::replay::{Batch, EpisodeReplay};
+use crate::exploration::{Exploration, NoiseUsed};
+use crate::ibrl::IbrlChoice;
+use crate::iql::IqlAgent;
+use crate::nets::{Actor, NetsConfig};
+use crate::replay::EpisodeReplay;
+use crate::rft::{Rft, RftReference};
 use crate::rng::{stream_rng, stream_seed, with_burn_rng, Stream};
-use crate::td3::{Td3Agent, UpdateStats};
+use crate::td3::{Bootstrap, Td3Agent, UpdateStats};
 use crate::trajectory::Trajectory;
 
-/// Evaluation reset seeds are `EVAL_SEED_BASE + round · episodes + i`, the same for every run
-/// seed (as `seed = (step // log_per_step) · num_eval_episode + i`, `train_rl.py:494-496`).
-pub const EVAL_SEED_BASE: u64 = 1 << 40;
-
-/// Makes environments: one for training, and one per evaluation worker.
-pub trait EnvFactory: Sync {
-    type Env: Env + Send;
-    fn make(&self) -> Result<Self::Env, String>;
-}
-
-impl<E: Env + Send, F: Fn() -> Result<E, String> + Sync> EnvFactory for F {
-    type Env = E;
-    fn make(&self) -> Result<E, String> {
-        self()
-    }
-}
+pub use crate::rollout::{evaluate, EnvFactory, EvalPolicy, EvalRow, EVAL_SEED_BASE};
+use crate::rollout::{warmup_episode, WarmupPolicy};
 
 /// Errors of a run, each naming what failed.
 #[derive(Debug, thiserror::Error)]
@@ -78,70 +72,63 @@ pub struct EpisodeRow {
     pub noise: NoiseUsed,
     /// Success rate of the last 10 training episodes (the shut-off's window).
     pub recent_success: f64,
-    /// Means over the `rl_train` calls during the episode (`None` before the first).
-    pub updates: Option<UpdateStats>,
+    /// Means over the update calls during the episode (`None` before the first).
+    pub updates: Option<AgentStats>,
     /// The latest DGN refit.
     pub refit: Option<RefitStats>,
+    /// IBRL: the share of the episode's actions that came from the BC policy.
+    pub bc_share: Option<f64>,
     pub wall_s: f64,
 }
 
 pub const TRAIN_CSV_HEADER: &str = "episode,step,length,return,success,noise,recent_success,\
-critic_loss,actor_loss,q_mean,dgn_nll,sigma_diag_mean,delta_sq_mean,wall_s";
+critic_loss,actor_loss,q_mean,dgn_nll,sigma_diag_mean,delta_sq_mean,bc_share,rft_ratio,v_loss,\
+wall_s";
 
 impl EpisodeRow {
     fn csv(&self) -> String {
         let opt = |v: Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
-        let u = self.updates;
-        let r = self.refit;
+        let (u, r) = (self.updates, self.refit);
         format!(
-            "{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{:.1}",
+            "{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{:.1}",
             self.episode,
             self.step,
             self.length,
             self.ret,
             self.success as u8,
-            match self.noise {
-                NoiseUsed::Gaussian => "gaussian",
-                NoiseUsed::Dgn => "dgn",
-                NoiseUsed::DgnShutOff => "dgn_off",
-            },
+            self.noise.name(),
             self.recent_success,
-            opt(u.map(|u| u.critic_loss)),
-            opt(u.map(|u| u.actor_loss)),
-            opt(u.map(|u| u.q_mean)),
+            opt(u.map(|u| u.update.critic_loss)),
+            opt(u.map(|u| u.update.actor_loss)),
+            opt(u.map(|u| u.update.q_mean)),
             opt(r.map(|r| r.nll_last_epoch)),
             opt(r.map(|r| r.sigma_diag_mean)),
             opt(r.map(|r| r.delta_sq_mean)),
+            opt(self.bc_share),
+            opt(u.and_then(|u| u.rft_ratio)),
+            opt(u.and_then(|u| u.v_loss)),
             self.wall_s,
         )
     }
 }
 
-/// One row of `eval.csv`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EvalRow {
-    pub step: u64,
-    pub success_rate: f64,
-    pub mean_return: f64,
-    pub episodes: usize,
-    pub mean_length: f64,
-}
-
 pub const EVAL_CSV_HEADER: &str = "step,success_rate,mean_return,episodes,mean_length";
 
-impl EvalRow {
-    fn csv(&self) -> String {
-        format!(
-            "{},{:.4},{:.4},{},{:.1}",
-            self.step, self.success_rate, self.mean_return, self.episodes, self.mean_length
-        )
-    }
+fn eval_csv(r: &EvalRow) -> String {
+    format!(
+        "{},{:.4},{:.4},{},{:.1}",
+        r.step, r.success_rate, r.mean_return, r.episodes, r.mean_length
+    )
 }
 
 /// What a run reports as it goes (progress bars, printing).
 #[allow(unused_variables)]
 pub trait Observer {
     fn started(&mut self, cfg: &TrainConfig, from_step: u64) {}
+    /// Progress of a pretraining phase (`"bc"`, `"rft"`, `"iql"`) in gradient steps.
+    fn pretrain(&mut self, phase: &str, done: usize, total: usize) {}
+    /// An evaluation during pretraining (its `step` counts gradient steps).
+    fn pretrain_eval(&mut self, phase: &str, row: &EvalRow) {}
     fn warmup(&mut self, done: usize, total: usize) {}
     fn episode(&mut self, row: &EpisodeRow) {}
     fn eval(&mut self, row: &EvalRow) {}
@@ -161,22 +148,473 @@ pub struct Summary {
     pub steps: u64,
 }
 
-/// Counters and small state, saved with each checkpoint as JSON.
-#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
-struct Counters {
-    step: u64,
-    episode: u64,
-    rl_calls: u64,
-    refits: u64,
-    shutoff: Option<ShutOff>,
-    last_refit: Option<(f64, f64, f64, f64)>,
-    wall_s: f64,
-    train_rows: u64,
-    eval_rows: u64,
+/// Runs (or, with `resume`, continues) a training run in `out`.
+///
+/// `demos` are the first demonstrations in index order, their states stacked exactly as the
+/// env's observations are: at least `demos.num`, and at least `bc.num_demos` where BC is trained.
+pub fn train<F: EnvFactory>(
+    cfg: &TrainConfig,
+    factory: &F,
+    demos: &[Trajectory],
+    out: &Path,
+    resume: bool,
+    observer: &mut dyn Observer,
+) -> Result<Summary, TrainError> {
+    cfg.validate().map_err(TrainError::Config)?;
+    crate::tune_allocator();
+    fs::create_dir_all(out).map_err(io_err(out))?;
+    fs::write(out.join("config.toml"), cfg.to_toml()).map_err(io_err(out))?;
+    if cfg.algo == Algo::Bc {
+        return behaviour_cloning(cfg, factory, demos, out, observer).map(|(_, s)| s);
+    }
+    // 1.
+    let mut run = Run::start(cfg, factory, demos, out, resume, observer)?;
+    observer.started(cfg, run.c.step);
+    if !run.resumed {
+        run.pretrain(observer)?; // 2.
+        run.warm_up(observer); // 3.
+    }
+    // 4.
+    loop {
+        run.evaluate_if_due(observer)?;
+        if run.c.step >= cfg.steps {
+            break;
+        }
+        run.refit_if_due(observer);
+        let action = run.act();
+        let finished = run.step_and_store(&action);
+        run.update_if_due();
+        if let Some(episode) = finished {
+            run.log_episode(episode, observer)?;
+            run.checkpoint_if_due(observer)?;
+        }
+    }
+    Ok(run.summary())
 }
 
-/// The demos as the learners use them.
-fn demo_buffers(cfg: &TrainConfig, demos: &[Trajectory]) -> Result<EpisodeReplay, TrainError> {
+/// A finished training episode, before it is logged.
+struct Finished {
+    noise: NoiseUsed,
+    success: bool,
+    length: usize,
+    ret: f64,
+    bc_share: Option<f64>,
+}
+
+/// The episode in progress.
+struct Episode {
+    obs: Vec<f32>,
+    traj: Trajectory,
+    ret: f64,
+    bc_actions: usize,
+    last_source: NoiseUsed,
+}
+
+/// The state of a run between steps.
+struct Run<'a, F: EnvFactory> {
+    cfg: &'a TrainConfig,
+    factory: &'a F,
+    out: &'a Path,
+    env: F::Env,
+    eval_envs: Vec<F::Env>,
+    agent: Agent,
+    exploration: Exploration,
+    replay: EpisodeReplay,
+    /// The frozen demo buffer (`bc_replay`): RLPD's 50/50 half, RFT's BC batches.
+    demo_buf: EpisodeReplay,
+    warmup: WarmupPolicy,
+    c: Counters,
+    resumed: bool,
+    episode: Option<Episode>,
+    ep_updates: (AgentStats, usize),
+    batches: Batches,
+    train_csv: CsvLog,
+    eval_csv: CsvLog,
+    evals: Vec<EvalRow>,
+    started: Instant,
+    wall_before: f64,
+    last_ckpt: u64,
+}
+
+impl<'a, F: EnvFactory> Run<'a, F> {
+    /// Builds the method's agent and exploration (and IBRL's BC policy), or restores them.
+    fn start(
+        cfg: &'a TrainConfig,
+        factory: &'a F,
+        demos: &[Trajectory],
+        out: &'a Path,
+        resume: bool,
+        observer: &mut dyn Observer,
+    ) -> Result<Self, TrainError> {
+        let env = factory.make().map_err(TrainError::Env)?;
+        let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
+        check_demo_dims(demos, obs_dim, action_dim)?;
+        let rl_demos = &demos[..cfg.demos.num.min(demos.len())];
+        let nets = cfg.nets(obs_dim, action_dim);
+        let device = Device::flex().autodiff();
+        let bc_policy = match cfg.algo {
+            Algo::Ibrl => Some(ibrl_bc_policy(cfg, factory, demos, out, &nets, observer)?),
+            _ => None,
+        };
+        let init_seed = stream_seed(cfg.seed, Stream::Init, 0);
+        let (agent, exploration) = with_burn_rng(&device, init_seed, || {
+            build_method(cfg, &nets, rl_demos, bc_policy, &device)
+        });
+        let demo_buf = demo_buffer(cfg, rl_demos)?;
+        let mut c = Counters {
+            format: checkpoint::FORMAT,
+            step: 0,
+            episode: 0,
+            updates: 0,
+            refits: 0,
+            shutoff: ShutOff::new(&cfg.dgn),
+            last_refit: None,
+            wall_s: 0.0,
+            train_rows: 0,
+            eval_rows: 0,
+        };
+        let mut run = Run {
+            cfg,
+            factory,
+            out,
+            env,
+            eval_envs: Vec::new(),
+            agent,
+            exploration,
+            replay: EpisodeReplay::new(cfg.replay.clone()),
+            warmup: WarmupPolicy::Uniform,
+            demo_buf,
+            c: c.clone(),
+            resumed: false,
+            episode: None,
+            ep_updates: (AgentStats::default(), 0),
+            batches: Batches::default(),
+            train_csv: CsvLog::closed(),
+            eval_csv: CsvLog::closed(),
+            evals: Vec::new(),
+            started: Instant::now(),
+            wall_before: 0.0,
+            last_ckpt: 0,
+        };
+        let ckpt_root = out.join("checkpoints");
+        let latest =
+            if resume { checkpoint::latest(&ckpt_root).map_err(ckpt(&ckpt_root))? } else { None };
+        if let Some(dir) = latest {
+            c = checkpoint::read_counters(&dir).map_err(ckpt(&dir))?;
+            run.replay = checkpoint::restore(
+                &dir,
+                &mut run.agent,
+                &mut run.exploration,
+                &nets,
+                cfg.replay.clone(),
+                &device,
+            )
+            .map_err(ckpt(&dir))?;
+            run.resumed = true;
+        } else {
+            for d in run.demo_buf.iter() {
+                run.replay.add(d.clone());
+            }
+        }
+        run.train_csv = CsvLog::open(&out.join("train.csv"), TRAIN_CSV_HEADER, c.train_rows)?;
+        run.eval_csv = CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, c.eval_rows)?;
+        run.evals = run.eval_csv.rows.clone();
+        run.wall_before = c.wall_s;
+        run.last_ckpt = c.step;
+        run.c = c;
+        Ok(run)
+    }
+
+    /// 2. The method's pretraining, and the warm-up policy it leaves.
+    fn pretrain(&mut self, observer: &mut dyn Observer) -> Result<(), TrainError> {
+        let cfg = self.cfg;
+        match &mut self.agent {
+            Agent::Rft(r) => {
+                let (epochs, len) = (cfg.rft.pretrain_epochs, cfg.rft.pretrain_epoch_len);
+                let mut log = CsvLog::open(&self.out.join("pretrain.csv"), EVAL_CSV_HEADER, 0)?;
+                for epoch in 0..epochs {
+                    for k in 0..len {
+                        let step = (epoch * len + k) as u64;
+                        let b = self.demo_buf.sample(
+                            &mut stream_rng(cfg.seed, Stream::Pretrain, step),
+                            r.td3.cfg.batch_size,
+                        );
+                        r.pretrain_step(&b);
+                        if k % 500 == 499 {
+                            observer.pretrain("rft", epoch * len + k + 1, epochs * len);
+                        }
+                    }
+                    let policy = EvalPolicy::Mean(r.td3.actor_eval().clone());
+                    let step = ((epoch + 1) * len) as u64;
+                    let row = eval_round(
+                        cfg,
+                        self.factory,
+                        &mut self.eval_envs,
+                        &policy,
+                        epoch as u64,
+                        step,
+                    )?;
+                    log.append(&eval_csv(&row))?;
+                    observer.pretrain_eval("rft", &row);
+                }
+                if cfg.rft.reference == RftReference::Pretrained {
+                    r.set_reference_to_actor();
+                }
+                self.warmup = WarmupPolicy::Policy(EvalPolicy::Mean(r.td3.actor_eval().clone()));
+            }
+            Agent::Iql(q) => {
+                let n = cfg.iql.offline_updates;
+                for k in 0..n {
+                    let mut rng = stream_rng(cfg.seed, Stream::Pretrain, k as u64);
+                    let b = self.replay.sample(&mut rng, q.cfg.batch_size);
+                    q.update(&b, &mut rng);
+                    if k % 500 == 499 {
+                        observer.pretrain("iql", k + 1, n);
+                    }
+                }
+            }
+            Agent::Td3(_) => {
+                if let Exploration::Ibrl { choice, .. } = &self.exploration {
+                    self.warmup = WarmupPolicy::Policy(EvalPolicy::Mean(choice.bc.clone()));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// 3. Warm-up episodes into the replay (skipped when resuming: checkpoints come later).
+    fn warm_up(&mut self, observer: &mut dyn Observer) {
+        let n = self.cfg.warmup_episodes;
+        for k in 0..n {
+            let t = warmup_episode(
+                &mut self.env,
+                &self.warmup,
+                self.cfg.seed,
+                k as u64,
+                self.cfg.horizon,
+            );
+            self.replay.add(t);
+            observer.warmup(k + 1, n);
+        }
+    }
+
+    /// Evaluates at step 0, every `eval_every` steps and at the end (once per step).
+    fn evaluate_if_due(&mut self, observer: &mut dyn Observer) -> Result<(), TrainError> {
+        let every = self.cfg.eval_every;
+        if !self.c.step.is_multiple_of(every) || self.c.eval_rows != self.c.step / every {
+            return Ok(());
+        }
+        let policy = self.agent.eval_policy(&self.exploration);
+        let round = self.c.step / every;
+        let row =
+            eval_round(self.cfg, self.factory, &mut self.eval_envs, &policy, round, self.c.step)?;
+        self.eval_csv.append(&eval_csv(&row))?;
+        self.c.eval_rows += 1;
+        observer.eval(&row);
+        self.evals.push(row);
+        Ok(())
+    }
+
+    fn refit_if_due(&mut self, observer: &mut dyn Observer) {
+        let (seed, k) = (self.cfg.seed, self.c.refits);
+        let mut rng = stream_rng(seed, Stream::Refit, k);
+        // Dropout masks come from burn's device RNG, seeded per refit.
+        let dropout_seed = stream_seed(seed, Stream::Refit, k) ^ 0x5EED;
+        if let Some(stats) =
+            self.exploration.maybe_refit(&self.agent, self.c.step, &mut rng, dropout_seed)
+        {
+            self.c.refits += 1;
+            observer.refit(self.c.step, &stats);
+            self.c.last_refit = Some(stats);
+        }
+    }
+
+    /// Eq. 1 / 3: the exploration action at the current state.
+    fn act(&mut self) -> Vec<f32> {
+        let seed = self.cfg.seed;
+        let env = &mut self.env;
+        let ep = self.episode.get_or_insert_with(|| {
+            let reset = stream_seed(seed, Stream::TrainEpisode, self.c.episode);
+            let obs = env.reset(reset);
+            let traj = Trajectory::new(obs.len(), env.action_dim());
+            Episode { obs, traj, ret: 0.0, bc_actions: 0, last_source: NoiseUsed::Gaussian }
+        });
+        let mut rng = stream_rng(seed, Stream::Exploration, self.c.step);
+        let (a, source) = self.exploration.act(&mut self.agent, &ep.obs, &self.c.shutoff, &mut rng);
+        ep.bc_actions += (source == NoiseUsed::IbrlBc) as usize;
+        ep.last_source = source;
+        a
+    }
+
+    /// Steps the env; a finished episode goes into the replay (before this step's update, as
+    /// in the official loop).
+    fn step_and_store(&mut self, action: &[f32]) -> Option<Finished> {
+        let ep = self.episode.as_mut().expect("an episode in progress");
+        let s = self.env.step(action);
+        ep.traj.push(&ep.obs, action, s.reward);
+        ep.traj.success |= s.success;
+        ep.ret += s.reward as f64;
+        ep.obs = s.obs;
+        self.c.step += 1;
+        if !(s.terminated || s.truncated || ep.traj.len() >= self.cfg.horizon) {
+            return None;
+        }
+        let ep = self.episode.take().expect("an episode in progress");
+        let (success, length) = (ep.traj.success, ep.traj.len());
+        self.replay.add(ep.traj);
+        self.c.shutoff.record(success);
+        let ibrl = matches!(self.exploration, Exploration::Ibrl { .. });
+        let bc_share = ibrl.then(|| ep.bc_actions as f64 / length.max(1) as f64);
+        Some(Finished { noise: ep.last_source, success, length, ret: ep.ret, bc_share })
+    }
+
+    /// One update call every `update_every` env steps.
+    fn update_if_due(&mut self) {
+        let every = match &self.agent {
+            Agent::Iql(q) => q.cfg.update_every,
+            a => a.td3().expect("TD3").cfg.update_every,
+        };
+        if !self.c.step.is_multiple_of(every) {
+            return;
+        }
+        let mut rng = stream_rng(self.cfg.seed, Stream::Update, self.c.updates);
+        let s = self.agent.update(&self.replay, &self.demo_buf, &mut rng, &mut self.batches);
+        self.c.updates += 1;
+        let (sum, n) = &mut self.ep_updates;
+        sum.update.critic_loss += s.update.critic_loss;
+        sum.update.actor_loss += s.update.actor_loss;
+        sum.update.q_mean += s.update.q_mean;
+        sum.rft_ratio = s.rft_ratio.map(|r| r + sum.rft_ratio.unwrap_or(0.0));
+        sum.v_loss = s.v_loss.map(|v| v + sum.v_loss.unwrap_or(0.0));
+        *n += 1;
+    }
+
+    fn log_episode(&mut self, f: Finished, observer: &mut dyn Observer) -> Result<(), TrainError> {
+        let (sum, n) = std::mem::take(&mut self.ep_updates);
+        let updates = (n > 0).then(|| {
+            let k = n as f64;
+            AgentStats {
+                update: UpdateStats {
+                    critic_loss: sum.update.critic_loss / k,
+                    actor_loss: sum.update.actor_loss / k,
+                    q_mean: sum.update.q_mean / k,
+                },
+                rft_ratio: sum.rft_ratio.map(|r| r / k),
+                v_loss: sum.v_loss.map(|v| v / k),
+            }
+        });
+        let row = EpisodeRow {
+            episode: self.c.episode,
+            step: self.c.step,
+            length: f.length,
+            ret: f.ret,
+            success: f.success,
+            noise: f.noise,
+            recent_success: self.c.shutoff.rate(),
+            updates,
+            refit: self.c.last_refit,
+            bc_share: f.bc_share,
+            wall_s: self.wall(),
+        };
+        self.c.episode += 1;
+        self.train_csv.append(&row.csv())?;
+        self.c.train_rows += 1;
+        observer.episode(&row);
+        Ok(())
+    }
+
+    /// Checkpoints at episode ends, so no env state needs saving.
+    fn checkpoint_if_due(&mut self, observer: &mut dyn Observer) -> Result<(), TrainError> {
+        if self.c.step - self.last_ckpt < self.cfg.checkpoint_every && self.c.step < self.cfg.steps
+        {
+            return Ok(());
+        }
+        self.c.wall_s = self.wall();
+        let root = self.out.join("checkpoints");
+        let dir = checkpoint::save(&root, &self.agent, &self.exploration, &self.replay, &self.c)
+            .map_err(ckpt(&root))?;
+        observer.checkpoint(self.c.step, &dir);
+        self.last_ckpt = self.c.step;
+        Ok(())
+    }
+
+    fn wall(&self) -> f64 {
+        self.wall_before + self.started.elapsed().as_secs_f64()
+    }
+
+    fn summary(self) -> Summary {
+        Summary { evals: self.evals, episodes: self.c.episode, steps: self.c.step }
+    }
+}
+
+/// One evaluation round of `cfg.eval_episodes` episodes.
+fn eval_round<F: EnvFactory>(
+    cfg: &TrainConfig,
+    factory: &F,
+    envs: &mut Vec<F::Env>,
+    policy: &EvalPolicy,
+    round: u64,
+    step: u64,
+) -> Result<EvalRow, TrainError> {
+    let workers = crate::threads(cfg.threads);
+    let (episodes, horizon) = (cfg.eval_episodes, cfg.horizon);
+    evaluate(factory, envs, policy, workers, episodes, horizon, (cfg.seed, round, step))
+        .map_err(TrainError::Env)
+}
+
+/// The agent and exploration of `cfg.algo` (burn's RNG, seeded by the caller, initialises them).
+fn build_method(
+    cfg: &TrainConfig,
+    nets: &NetsConfig,
+    demos: &[Trajectory],
+    bc_policy: Option<Actor>,
+    device: &Device,
+) -> (Agent, Exploration) {
+    let gaussian = Exploration::Gaussian { std: cfg.exploration_std };
+    match cfg.algo {
+        Algo::Rlpd => (Agent::Td3(Td3Agent::new(cfg.td3.clone(), nets, device)), gaussian),
+        Algo::Dgn => {
+            let agent = Td3Agent::new(cfg.td3.clone(), nets, device);
+            let dgn =
+                DataGuidedNoise::new(cfg.dgn.clone(), &nets.cov, &nets.global_cov, demos, device);
+            (Agent::Td3(agent), Exploration::Dgn(Box::new(dgn)))
+        }
+        Algo::Ibrl => {
+            let mut agent = Td3Agent::new(cfg.td3.clone(), nets, device);
+            let choice = IbrlChoice::new(bc_policy.expect("IBRL's BC policy"), &cfg.ibrl);
+            agent.bootstrap = Bootstrap::Ibrl(choice.clone());
+            (Agent::Td3(agent), Exploration::Ibrl { choice, std: cfg.exploration_std })
+        }
+        Algo::Rft => {
+            let agent = Td3Agent::new(cfg.td3.clone(), nets, device);
+            (Agent::Rft(Rft::new(agent, cfg.rft.clone())), gaussian)
+        }
+        Algo::Iql => {
+            let (obs_dim, action_dim) = (nets.actor.obs_dim, nets.actor.action_dim);
+            let agent =
+                IqlAgent::new(cfg.iql.clone(), obs_dim, action_dim, nets.actor.hidden, device);
+            (Agent::Iql(agent), Exploration::Policy)
+        }
+        Algo::Bc => unreachable!("BC runs without the env-step loop"),
+    }
+}
+
+fn check_demo_dims(
+    demos: &[Trajectory],
+    obs_dim: usize,
+    action_dim: usize,
+) -> Result<(), TrainError> {
+    if let Some(d) = demos.iter().find(|d| (d.obs_dim, d.action_dim) != (obs_dim, action_dim)) {
+        return Err(TrainError::Demos(format!(
+            "demo state/action dims ({}, {}) differ from the env's ({obs_dim}, {action_dim})",
+            d.obs_dim, d.action_dim
+        )));
+    }
+    Ok(())
+}
+
+/// The frozen demo buffer: each demo cut at its first reward (`rl/replay.py:247-249`).
+fn demo_buffer(cfg: &TrainConfig, demos: &[Trajectory]) -> Result<EpisodeReplay, TrainError> {
     let mut buf = EpisodeReplay::new(cfg.replay.clone());
     for (k, d) in demos.iter().enumerate() {
         let cut = d.truncated_at_first_reward().ok_or_else(|| {
@@ -190,306 +628,154 @@ fn demo_buffers(cfg: &TrainConfig, demos: &[Trajectory]) -> Result<EpisodeReplay
     Ok(buf)
 }
 
-/// Runs (or, with `resume`, continues) a training run in `out`.
-///
-/// `demos` are the first-N demonstrations (already limited to `cfg.demos.num`), their states
-/// stacked exactly as the env's observations are.
-pub fn train<F: EnvFactory>(
+fn ckpt(path: &Path) -> impl Fn(String) -> TrainError + '_ {
+    move |msg| TrainError::Checkpoint { path: path.to_path_buf(), msg }
+}
+
+// ---- behaviour cloning -------------------------------------------------------------------------
+
+/// The BC file of a finished BC run directory, by [`BcSelect`].
+pub fn bc_file(dir: &Path, select: BcSelect) -> PathBuf {
+    dir.join(match select {
+        BcSelect::Best => "bc_best.bpk",
+        BcSelect::Last => "bc_last.bpk",
+    })
+}
+
+/// Trains BC on the first `bc.num_demos` demos (`demos.num` if 0) into `out`: `eval.csv` (its
+/// `step` counts gradient steps), `bc_best.bpk`, `bc_last.bpk`, then `DONE`. Deterministic, so
+/// an interrupted BC run simply starts over. Returns the selected policy.
+pub fn behaviour_cloning<F: EnvFactory>(
     cfg: &TrainConfig,
     factory: &F,
     demos: &[Trajectory],
     out: &Path,
-    resume: bool,
     observer: &mut dyn Observer,
-) -> Result<Summary, TrainError> {
-    cfg.validate().map_err(TrainError::Config)?;
-    crate::tune_allocator();
-    let mut env = factory.make().map_err(TrainError::Env)?;
-    let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
-    if let Some(d) = demos.iter().find(|d| (d.obs_dim, d.action_dim) != (obs_dim, action_dim)) {
+) -> Result<(Actor, Summary), TrainError> {
+    let bc = &cfg.bc;
+    let want = if bc.num_demos > 0 { bc.num_demos } else { cfg.demos.num };
+    if demos.len() < want {
         return Err(TrainError::Demos(format!(
-            "demo state/action dims ({}, {}) differ from the env's ({obs_dim}, {action_dim})",
-            d.obs_dim, d.action_dim
+            "bc.num_demos = {want} but only {} demos were given",
+            demos.len()
         )));
     }
-    fs::create_dir_all(out).map_err(io_err(out))?;
-    fs::write(out.join("config.toml"), cfg.to_toml()).map_err(io_err(out))?;
-    let nets = cfg.nets(obs_dim, action_dim);
+    let env = factory.make().map_err(TrainError::Env)?;
+    check_demo_dims(demos, env.obs_dim(), env.action_dim())?;
+    let nets = cfg.nets(env.obs_dim(), env.action_dim());
+    let pairs = DemoPairs::new(&demos[..want]);
     let device = Device::flex().autodiff();
-    let (mut agent, mut dgn) =
-        with_burn_rng(&device, stream_seed(cfg.seed, Stream::Init, 0), || {
-            let agent = Td3Agent::new(cfg.td3.clone(), &nets, &device);
-            let dgn = match cfg.algo {
-                Algo::Dgn => Some(DataGuidedNoise::new(
-                    cfg.dgn.clone(),
-                    &nets.cov,
-                    &nets.global_cov,
-                    demos,
-                    &device,
-                )),
-                Algo::Rlpd => None,
-            };
-            (agent, dgn)
-        });
-    let demo_buf = demo_buffers(cfg, demos)?;
-    let demo_buf = (cfg.td3.mix_rate < 1.0).then_some(demo_buf);
-    let mut replay = EpisodeReplay::new(cfg.replay.clone());
-    let mut c = Counters { shutoff: Some(ShutOff::new(&cfg.dgn)), ..Default::default() };
-
-    let ckpt_root = out.join("checkpoints");
-    let loaded = if resume { load_latest(&ckpt_root, cfg, &nets, &device, demos)? } else { None };
-    let resumed = loaded.is_some();
-    if let Some((a, d, r, counters)) = loaded {
-        agent = a;
-        if let (Some(dgn), Some(loaded)) = (dgn.as_mut(), d) {
-            *dgn = loaded;
-        }
-        replay = r;
-        c = counters;
-    } else {
-        for d in demo_buf.iter().flat_map(|b| b.iter()) {
-            replay.add(d.clone());
-        }
-        if demo_buf.is_none() {
-            for d in demos {
-                if let Some(cut) = d.truncated_at_first_reward() {
-                    replay.add(cut);
-                }
-            }
-        }
-    }
-    let mut train_csv = CsvLog::open(&out.join("train.csv"), TRAIN_CSV_HEADER, c.train_rows)?;
-    let mut eval_csv = CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, c.eval_rows)?;
-    let mut evals = eval_csv.rows.clone();
-    observer.started(cfg, c.step);
-
-    // 2. Warm-up (skipped when resuming: checkpoints are only written after it).
-    if !resumed {
-        for k in 0..cfg.warmup_episodes as u64 {
-            let mut rng = stream_rng(cfg.seed, Stream::WarmUp, k);
-            let mut obs = env.reset(stream_seed(cfg.seed, Stream::WarmUpReset, k));
-            let mut traj = Trajectory::new(obs_dim, action_dim);
-            for _ in 0..cfg.horizon {
-                let a: Vec<f32> = (0..action_dim).map(|_| rng.random_range(-1.0..1.0)).collect();
-                let s = env.step(&a);
-                traj.push(&obs, &a, s.reward);
-                traj.success |= s.success;
-                obs = s.obs;
-                if s.terminated || s.truncated {
-                    break;
-                }
-            }
-            replay.add(traj);
-            observer.warmup(k as usize + 1, cfg.warmup_episodes);
-        }
-    }
-
-    let started = Instant::now();
-    let wall_before = c.wall_s;
-    let wall = |started: &Instant| wall_before + started.elapsed().as_secs_f64();
-    let mut eval_envs: Vec<F::Env> = Vec::new();
-    let mut batch = Batch::default();
-    let mut last_ckpt = c.step;
-    let mut refit_stats: Option<RefitStats> = c.last_refit.map(|(a, b, d, e)| RefitStats {
-        nll_last_epoch: a,
-        sigma_diag_mean: b,
-        delta_sq_mean: d,
-        nll_first_epoch: e,
-        gradient_steps: 0,
+    let plain = device.clone().inner();
+    let mut learner = with_burn_rng(&device, stream_seed(cfg.seed, Stream::Init, 1), || {
+        BcLearner::new(bc, nets.bc.actor_config().init(&device), cfg.td3.learner)
     });
-    let mut episode: Option<(Vec<f32>, Trajectory, f64)> = None;
-    let mut ep_updates = (UpdateStats::default(), 0usize);
-
-    // 3. The loop over env steps (evaluating at step 0, every `eval_every`, and at the end).
-    loop {
-        if c.step.is_multiple_of(cfg.eval_every) && c.eval_rows == c.step / cfg.eval_every {
-            let row = evaluate(cfg, factory, &mut eval_envs, &agent, c.step)?;
-            eval_csv.append(&row.csv())?;
-            c.eval_rows += 1;
-            observer.eval(&row);
-            evals.push(row);
-        }
-        if c.step >= cfg.steps {
-            break;
-        }
-        if let Some(dgn) = dgn.as_mut() {
-            if c.step.is_multiple_of(cfg.dgn.update_every) {
-                let mut rng = stream_rng(cfg.seed, Stream::Refit, c.refits);
-                let seed = stream_seed(cfg.seed, Stream::Refit, c.refits) ^ 0x5EED;
-                // Dropout masks come from burn's device RNG, seeded per refit.
-                let stats =
-                    with_burn_rng(&device, seed, || dgn.refit(agent.actor_eval(), &mut rng));
-                c.refits += 1;
-                observer.refit(c.step, &stats);
-                refit_stats = Some(stats);
+    fs::create_dir_all(out).map_err(io_err(out))?;
+    let _ = fs::remove_file(out.join("DONE"));
+    let mut log = CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, 0)?;
+    let (mut envs, mut evals) = (Vec::new(), Vec::new());
+    let (mut obs, mut act) = (Vec::new(), Vec::new());
+    let mut best = f64::NEG_INFINITY;
+    let total = bc.epochs * bc.epoch_len;
+    for epoch in 0..bc.epochs {
+        for k in 0..bc.epoch_len {
+            let step = epoch * bc.epoch_len + k;
+            let mut rng = stream_rng(cfg.seed, Stream::Pretrain, step as u64);
+            pairs.sample(&mut rng, bc.batch_size, &mut obs, &mut act);
+            learner.step(bc, &obs, &act, bc.batch_size, &mut rng);
+            if step % 500 == 499 {
+                observer.pretrain("bc", step + 1, total);
             }
         }
-        let (obs, traj, ret) = episode.get_or_insert_with(|| {
-            let seed = stream_seed(cfg.seed, Stream::TrainEpisode, c.episode);
-            (env.reset(seed), Trajectory::new(obs_dim, action_dim), 0.0)
-        });
-        // Eq. 1 / 3: a = clamp(π(s) + ε).
-        let mut rng = stream_rng(cfg.seed, Stream::Exploration, c.step);
-        let mu = agent.act_mean(obs, 1);
-        let shutoff = c.shutoff.as_ref().expect("shut-off state");
-        let (eps, used) = noise(
-            dgn.as_ref().map(|d| (d, shutoff)),
-            cfg.exploration_std,
-            obs,
-            action_dim,
-            &mut rng,
-        );
-        let action = perturb(&mu, &eps);
-        let s = env.step(&action);
-        traj.push(obs, &action, s.reward);
-        traj.success |= s.success;
-        *ret += s.reward as f64;
-        *obs = s.obs;
-        c.step += 1;
-        let finished = s.terminated || s.truncated || traj.len() >= cfg.horizon;
-        // The finished episode enters the replay before this step's update, as in the official
-        // loop; its row then reports the updates made during it.
-        let done = finished.then(|| {
-            let (_, traj, ret) = episode.take().expect("episode");
-            let (success, length) = (traj.success, traj.len());
-            replay.add(traj);
-            c.shutoff.as_mut().expect("shut-off state").record(success);
-            (success, length, ret)
-        });
-        if c.step.is_multiple_of(cfg.td3.update_every) {
-            let mut rng = stream_rng(cfg.seed, Stream::Update, c.rl_calls);
-            let u = agent.rl_train(&replay, demo_buf.as_ref(), &mut rng, &mut batch);
-            c.rl_calls += 1;
-            ep_updates.0.critic_loss += u.critic_loss;
-            ep_updates.0.actor_loss += u.actor_loss;
-            ep_updates.0.q_mean += u.q_mean;
-            ep_updates.1 += 1;
+        let policy = learner.policy(&plain);
+        let workers = crate::threads(cfg.threads);
+        let step = ((epoch + 1) * bc.epoch_len) as u64;
+        let row = evaluate(
+            factory,
+            &mut envs,
+            &EvalPolicy::Mean(policy.clone()),
+            workers,
+            bc.eval_episodes,
+            cfg.horizon,
+            (cfg.seed, epoch as u64, step),
+        )
+        .map_err(TrainError::Env)?;
+        log.append(&eval_csv(&row))?;
+        observer.pretrain_eval("bc", &row);
+        let save = |file: &Path| {
+            policy
+                .clone()
+                .save_file(file)
+                .map_err(|e| TrainError::Io { path: file.to_path_buf(), msg: e.to_string() })
+        };
+        if row.success_rate > best {
+            best = row.success_rate;
+            save(&bc_file(out, BcSelect::Best))?;
         }
-        if let Some((success, length, ret)) = done {
-            let updates = (ep_updates.1 > 0).then(|| {
-                let n = ep_updates.1 as f64;
-                let u = ep_updates.0;
-                UpdateStats {
-                    critic_loss: u.critic_loss / n,
-                    actor_loss: u.actor_loss / n,
-                    q_mean: u.q_mean / n,
-                }
-            });
-            ep_updates = (UpdateStats::default(), 0);
-            let row = EpisodeRow {
-                episode: c.episode,
-                step: c.step,
-                length,
-                ret,
-                success,
-                noise: used,
-                recent_success: c.shutoff.as_ref().expect("shut-off state").rate(),
-                updates,
-                refit: refit_stats,
-                wall_s: wall(&started),
-            };
-            c.episode += 1;
-            train_csv.append(&row.csv())?;
-            c.train_rows += 1;
-            observer.episode(&row);
-        }
-        // 4. Checkpoints at episode boundaries, so no env state needs saving.
-        if finished && (c.step - last_ckpt >= cfg.checkpoint_every || c.step >= cfg.steps) {
-            c.wall_s = wall(&started);
-            c.last_refit = refit_stats
-                .map(|r| (r.nll_last_epoch, r.sigma_diag_mean, r.delta_sq_mean, r.nll_first_epoch));
-            let dir = save_checkpoint(&ckpt_root, &agent, dgn.as_ref(), &replay, &c)?;
-            observer.checkpoint(c.step, &dir);
-            last_ckpt = c.step;
-        }
+        save(&bc_file(out, BcSelect::Last))?;
+        evals.push(row);
     }
-    Ok(Summary { evals, episodes: c.episode, steps: c.step })
+    fs::write(out.join("DONE"), "").map_err(io_err(out))?;
+    let chosen = load_bc(out, cfg, &nets, &plain)?;
+    Ok((chosen, Summary { evals, episodes: 0, steps: total as u64 }))
 }
 
-/// `eval_episodes` episodes with the deterministic mean action, spread over worker threads; each
-/// episode's reset seed depends only on the round and its index, so the result does not depend
-/// on the thread count.
-pub fn evaluate<F: EnvFactory>(
+fn load_bc(
+    dir: &Path,
+    cfg: &TrainConfig,
+    nets: &NetsConfig,
+    plain: &Device,
+) -> Result<Actor, TrainError> {
+    let file = bc_file(dir, cfg.bc.select);
+    let err = |msg: String| TrainError::Io { path: file.clone(), msg };
+    let record = ModuleRecord::load(&file).map_err(|e| err(e.to_string()))?;
+    nets.bc
+        .actor_config()
+        .init(plain)
+        .try_load_record(record)
+        .map_err(|e| err(format!("{e} (a BC policy for other state/action dims or widths?)")))
+}
+
+/// IBRL's frozen BC policy: from `ibrl.bc_run`, or this run's `bc/` (trained first if absent).
+fn ibrl_bc_policy<F: EnvFactory>(
     cfg: &TrainConfig,
     factory: &F,
-    envs: &mut Vec<F::Env>,
-    agent: &Td3Agent,
-    step: u64,
-) -> Result<EvalRow, TrainError> {
-    let n = cfg.eval_episodes;
-    let workers = crate::threads(cfg.threads).min(n.max(1));
-    while envs.len() < workers {
-        envs.push(factory.make().map_err(TrainError::Env)?);
-    }
-    let round = step / cfg.eval_every;
-    let horizon = cfg.horizon;
-    let mut results = vec![(0.0f64, false, 0usize); n];
-    std::thread::scope(|s| {
-        let chunks: Vec<Vec<usize>> =
-            (0..workers).map(|w| (w..n).step_by(workers).collect()).collect();
-        let handles: Vec<_> = envs
-            .iter_mut()
-            .zip(chunks)
-            .map(|(env, idx)| {
-                let actor = agent.actor_eval().clone();
-                s.spawn(move || {
-                    let plain = Device::flex();
-                    idx.into_iter()
-                        .map(|i| {
-                            let seed = EVAL_SEED_BASE + round * n as u64 + i as u64;
-                            (i, run_greedy(env, &actor, &plain, seed, horizon))
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        for h in handles {
-            for (i, r) in h.join().expect("evaluation worker panicked") {
-                results[i] = r;
-            }
+    demos: &[Trajectory],
+    out: &Path,
+    nets: &NetsConfig,
+    observer: &mut dyn Observer,
+) -> Result<Actor, TrainError> {
+    let plain = Device::flex();
+    if !cfg.ibrl.bc_run.is_empty() {
+        let dir = Path::new(&cfg.ibrl.bc_run);
+        if !dir.join("DONE").is_file() {
+            return Err(TrainError::Config(format!(
+                "ibrl.bc_run = {:?} is not a finished `dgn train --algo bc` run (no DONE file)",
+                cfg.ibrl.bc_run
+            )));
         }
-    });
-    let nf = n.max(1) as f64;
-    Ok(EvalRow {
-        step,
-        success_rate: results.iter().filter(|r| r.1).count() as f64 / nf,
-        mean_return: results.iter().map(|r| r.0).sum::<f64>() / nf,
-        episodes: n,
-        mean_length: results.iter().map(|r| r.2 as f64).sum::<f64>() / nf,
-    })
+        return load_bc(dir, cfg, nets, &plain);
+    }
+    let dir = out.join("bc");
+    if dir.join("DONE").is_file() {
+        return load_bc(&dir, cfg, nets, &plain);
+    }
+    behaviour_cloning(cfg, factory, demos, &dir, observer).map(|(p, _)| p)
 }
 
-fn run_greedy<E: Env>(
-    env: &mut E,
-    actor: &crate::nets::Actor,
-    device: &Device,
-    seed: u64,
-    horizon: usize,
-) -> (f64, bool, usize) {
-    let mut obs = env.reset(seed);
-    let (mut ret, mut success) = (0.0, false);
-    for t in 0..horizon {
-        let d = obs.len();
-        let mu = crate::tensors::host(actor.forward(crate::tensors::matrix(&obs, 1, d, device)));
-        let s = env.step(&mu);
-        ret += s.reward as f64;
-        success |= s.success;
-        obs = s.obs;
-        if s.terminated || s.truncated {
-            return (ret, success, t + 1);
-        }
-    }
-    (ret, success, horizon)
-}
+// ---- logs ---------------------------------------------------------------------------------------
 
 /// An append-only CSV whose rows beyond a checkpoint are dropped on resume.
 struct CsvLog {
     path: PathBuf,
-    file: BufWriter<File>,
+    file: Option<BufWriter<File>>,
     rows: Vec<EvalRow>,
 }
 
 impl CsvLog {
+    fn closed() -> CsvLog {
+        CsvLog { path: PathBuf::new(), file: None, rows: Vec::new() }
+    }
+
     fn open(path: &Path, header: &str, keep_rows: u64) -> Result<CsvLog, TrainError> {
         let mut lines = vec![header.to_string()];
         if keep_rows > 0 {
@@ -514,11 +800,12 @@ impl CsvLog {
             Vec::new()
         };
         let file = OpenOptions::new().append(true).open(path).map_err(io_err(path))?;
-        Ok(CsvLog { path: path.to_path_buf(), file: BufWriter::new(file), rows })
+        Ok(CsvLog { path: path.to_path_buf(), file: Some(BufWriter::new(file)), rows })
     }
 
     fn append(&mut self, line: &str) -> Result<(), TrainError> {
-        writeln!(self.file, "{line}").and_then(|_| self.file.flush()).map_err(io_err(&self.path))
+        let f = self.file.as_mut().expect("an open log");
+        writeln!(f, "{line}").and_then(|_| f.flush()).map_err(io_err(&self.path))
     }
 }
 
@@ -532,119 +819,4 @@ pub fn parse_eval_row(line: &str) -> Option<EvalRow> {
         episodes: f.get(3)?.parse().ok()?,
         mean_length: f.get(4)?.parse().ok()?,
     })
-}
-
-// ---- checkpoints ---------------------------------------------------------------------------
-
-const LATEST: &str = "LATEST";
-
-fn ckpt_err(path: &Path) -> impl FnOnce(String) -> TrainError + '_ {
-    move |msg| TrainError::Checkpoint { path: path.to_path_buf(), msg }
-}
-
-/// Writes `step-<S>/` under `root` in a temporary directory, renames it into place, then points
-/// `LATEST` at it (temp file + rename), so a kill at any moment leaves the previous checkpoint
-/// intact. Older checkpoints are removed afterwards.
-fn save_checkpoint(
-    root: &Path,
-    agent: &Td3Agent,
-    dgn: Option<&DataGuidedNoise>,
-    replay: &EpisodeReplay,
-    c: &Counters,
-) -> Result<PathBuf, TrainError> {
-    let name = format!("step-{:09}", c.step);
-    let dir = root.join(&name);
-    let tmp = root.join(format!(".{name}.tmp"));
-    let _ = fs::remove_dir_all(&tmp);
-    fs::create_dir_all(&tmp).map_err(io_err(&tmp))?;
-    let err = ckpt_err(&tmp);
-    let rec = |e: burn::store::RecordError| e.to_string();
-    (|| -> Result<(), String> {
-        agent.save_nets(&tmp)?;
-        if let Some(d) = dgn {
-            d.net.clone().save_file(tmp.join("cov.bpk")).map_err(rec)?;
-            d.opt.save(tmp.join("cov_optim.bpk")).map_err(rec)?;
-        }
-        let mut w =
-            BufWriter::new(File::create(tmp.join("replay.bin")).map_err(|e| e.to_string())?);
-        replay.write_to(&mut w).and_then(|_| w.flush()).map_err(|e| e.to_string())?;
-        let json = serde_json::to_string_pretty(c).map_err(|e| e.to_string())?;
-        fs::write(tmp.join("state.json"), json).map_err(|e| e.to_string())?;
-        Ok(())
-    })()
-    .map_err(err)?;
-    let _ = fs::remove_dir_all(&dir);
-    fs::rename(&tmp, &dir).map_err(io_err(&dir))?;
-    let latest_tmp = root.join(".LATEST.tmp");
-    fs::write(&latest_tmp, &name).map_err(io_err(&latest_tmp))?;
-    fs::rename(&latest_tmp, root.join(LATEST)).map_err(io_err(root))?;
-    if let Ok(entries) = fs::read_dir(root) {
-        for e in entries.flatten() {
-            let n = e.file_name().to_string_lossy().to_string();
-            if n.starts_with("step-") && n != name {
-                let _ = fs::remove_dir_all(e.path());
-            }
-        }
-    }
-    Ok(dir)
-}
-
-type Loaded = (Td3Agent, Option<DataGuidedNoise>, EpisodeReplay, Counters);
-
-fn load_latest(
-    root: &Path,
-    cfg: &TrainConfig,
-    nets: &NetsConfig,
-    device: &Device,
-    demos: &[Trajectory],
-) -> Result<Option<Loaded>, TrainError> {
-    let latest = root.join(LATEST);
-    if !latest.exists() {
-        return Ok(None);
-    }
-    let name = fs::read_to_string(&latest).map_err(io_err(&latest))?;
-    let dir = root.join(name.trim());
-    let err = |msg: String| TrainError::Checkpoint { path: dir.clone(), msg };
-    let load = |file: &str| ModuleRecord::load(dir.join(file)).map_err(|e| format!("{file}: {e}"));
-    let inner = || -> Result<Loaded, String> {
-        let actor = nets.actor.init(device).try_load_record(load("actor.bpk")?);
-        let critic = nets.critic.init(device).try_load_record(load("critic.bpk")?);
-        let mut agent = Td3Agent::from_parts(
-            cfg.td3.clone(),
-            actor.map_err(|e| format!("actor.bpk: {e}"))?,
-            critic.map_err(|e| format!("critic.bpk: {e}"))?,
-            device,
-        );
-        agent.load_nets_state(&dir, nets)?;
-        let dgn = match cfg.algo {
-            Algo::Dgn => {
-                let fresh = if cfg.dgn.global {
-                    CovNet::Global(nets.global_cov.init(device))
-                } else {
-                    CovNet::Mlp(nets.cov.init(device))
-                };
-                let net =
-                    fresh.try_load_record(load("cov.bpk")?).map_err(|e| format!("cov.bpk: {e}"))?;
-                let mut d = DataGuidedNoise::with_net(
-                    cfg.dgn.clone(),
-                    net,
-                    nets.cov.obs_dim,
-                    demos,
-                    device,
-                );
-                crate::td3::reload_optimizer(&mut d.opt, &dir, "cov_optim.bpk")?;
-                d.refresh_eval();
-                Some(d)
-            }
-            Algo::Rlpd => None,
-        };
-        let f = File::open(dir.join("replay.bin")).map_err(|e| format!("replay.bin: {e}"))?;
-        let replay = EpisodeReplay::read_from(cfg.replay.clone(), &mut BufReader::new(f))
-            .map_err(|e| format!("replay.bin: {e}"))?;
-        let json =
-            fs::read_to_string(dir.join("state.json")).map_err(|e| format!("state.json: {e}"))?;
-        let c: Counters = serde_json::from_str(&json).map_err(|e| format!("state.json: {e}"))?;
-        Ok((agent, dgn, replay, c))
-    };
-    inner().map(Some).map_err(err)
 }

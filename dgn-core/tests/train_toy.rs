@@ -83,6 +83,12 @@ fn demos(n: u64) -> Vec<Trajectory> {
 }
 
 fn config(algo: &str, steps: u64) -> TrainConfig {
+    // IBRL's actor dropout and RFT/IBRL's main-replay-only batches, as their shipped configs.
+    let (dropout, mix) = match algo {
+        "ibrl" => (0.5, 1.0),
+        "rft" => (0.0, 1.0),
+        _ => (0.0, 0.5),
+    };
     TrainConfig::from_toml(&format!(
         r#"
         task = "reach"
@@ -98,12 +104,25 @@ fn config(algo: &str, steps: u64) -> TrainConfig {
         threads = 1
         checkpoint_every = 100
         exploration_std = 0.1
+        actor_dropout = {dropout}
         [demos]
         num = 8
         [td3]
         batch_size = 32
+        mix_rate = {mix}
         [dgn]
         update_every = 100
+        [bc]
+        epochs = 2
+        epoch_len = 150
+        batch_size = 32
+        eval_episodes = 6
+        [rft]
+        pretrain_epochs = 2
+        pretrain_epoch_len = 100
+        [iql]
+        offline_updates = 200
+        batch_size = 32
         "#
     ))
     .unwrap()
@@ -240,6 +259,121 @@ fn rlpd_killed_with_sigkill_resumes_exactly() {
 }
 
 #[test]
+fn ibrl_killed_with_sigkill_resumes_exactly() {
+    killed_and_resumed_matches_uninterrupted("ibrl");
+}
+
+#[test]
+fn rft_killed_with_sigkill_resumes_exactly() {
+    killed_and_resumed_matches_uninterrupted("rft");
+}
+
+#[test]
+fn iql_killed_with_sigkill_resumes_exactly() {
+    killed_and_resumed_matches_uninterrupted("iql");
+}
+
+/// Every method runs the loop and logs what makes it that method: IBRL the share of BC
+/// actions (and its BC phase in `bc/`), RFT its pretraining evaluations and BC ratio, IQL its
+/// value loss and policy samples.
+#[test]
+fn every_method_runs_and_logs_its_own_columns() {
+    let col = |name: &str| TRAIN_CSV_HEADER.split(',').position(|c| c == name).unwrap();
+    for algo in ["rlpd", "dgn", "ibrl", "rft", "iql"] {
+        let dir = out_dir(&format!("each-{algo}"));
+        let summary = train(&config(algo, 200), &factory, &demos(8), &dir, false, &mut Silent)
+            .unwrap_or_else(|e| panic!("{algo}: {e}"));
+        assert_eq!(summary.evals.iter().map(|e| e.step).collect::<Vec<_>>(), [0, 100, 200]);
+        let rows: Vec<Vec<String>> = read(&dir.join("train.csv"))
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect();
+        assert!(!rows.is_empty(), "{algo}");
+        let last = rows.last().unwrap();
+        let num = |name: &str| last[col(name)].parse::<f64>().ok();
+        let noise = &last[col("noise")];
+        match algo {
+            "rlpd" | "rft" => assert_eq!(noise, "gaussian"),
+            "dgn" => assert!(noise == "dgn" || noise == "dgn_off", "{noise}"),
+            "ibrl" => assert_eq!(noise, "ibrl"),
+            _ => assert_eq!(noise, "policy"),
+        }
+        let share = num("bc_share");
+        assert_eq!(share.is_some(), algo == "ibrl", "{algo}: bc_share");
+        assert!(share.is_none_or(|s| (0.0..=1.0).contains(&s)));
+        let ratio = num("rft_ratio");
+        assert_eq!(ratio.is_some(), algo == "rft", "{algo}: rft_ratio");
+        assert!(ratio.is_none_or(|r| (0.0..=1.0).contains(&r)));
+        assert_eq!(num("v_loss").is_some_and(f64::is_finite), algo == "iql", "{algo}: v_loss");
+        for name in ["critic_loss", "actor_loss", "q_mean"] {
+            assert!(num(name).is_some_and(f64::is_finite), "{algo}: {name} in {last:?}");
+        }
+        assert_eq!(dir.join("bc/DONE").is_file(), algo == "ibrl", "{algo}");
+        if algo == "ibrl" {
+            assert_eq!(read(&dir.join("bc/eval.csv")).lines().count(), 3, "2 BC epochs");
+            assert!(dir.join("bc/bc_best.bpk").is_file() && dir.join("bc/bc_last.bpk").is_file());
+        }
+        let pretrain = dir.join("pretrain.csv");
+        assert_eq!(pretrain.is_file(), algo == "rft", "{algo}");
+        if algo == "rft" {
+            let p = read(&pretrain);
+            assert_eq!(
+                p.lines().map(|l| l.split(',').next().unwrap()).collect::<Vec<_>>(),
+                ["step", "100", "200"]
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// `algo = "bc"` trains, evaluates each epoch, and keeps the best and the last policy; the same
+/// seed gives the same evaluations.
+#[test]
+fn bc_runs_evaluate_each_epoch_and_keep_best_and_last() {
+    let (a, b) = (out_dir("bc-a"), out_dir("bc-b"));
+    let cfg = config("bc", 100);
+    let s = train(&cfg, &factory, &demos(8), &a, false, &mut Silent).unwrap();
+    assert_eq!(s.evals.iter().map(|e| e.step).collect::<Vec<_>>(), [150, 300]);
+    for f in ["eval.csv", "bc_best.bpk", "bc_last.bpk", "DONE", "config.toml"] {
+        assert!(a.join(f).is_file(), "{f}");
+    }
+    train(&cfg, &factory, &demos(8), &b, false, &mut Silent).unwrap();
+    assert_eq!(read(&a.join("eval.csv")), read(&b.join("eval.csv")));
+    let err = train(
+        &TrainConfig { bc: dgn_core::bc::BcConfig { num_demos: 9, ..cfg.bc.clone() }, ..cfg },
+        &factory,
+        &demos(8),
+        &b,
+        false,
+        &mut Silent,
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("bc.num_demos = 9 but only 8 demos"), "{err}");
+    for d in [a, b] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// An IBRL run can take its BC policy from a finished BC run; one that is not finished is
+/// refused by name.
+#[test]
+fn ibrl_takes_a_finished_bc_run() {
+    let (bc, rl) = (out_dir("ibrl-bc"), out_dir("ibrl-rl"));
+    train(&config("bc", 100), &factory, &demos(8), &bc, false, &mut Silent).unwrap();
+    let mut cfg = config("ibrl", 100);
+    cfg.ibrl.bc_run = bc.display().to_string();
+    train(&cfg, &factory, &demos(8), &rl, false, &mut Silent).unwrap();
+    assert!(!rl.join("bc").exists(), "no BC phase of its own");
+    std::fs::remove_file(bc.join("DONE")).unwrap();
+    let err = train(&cfg, &factory, &demos(8), &rl, false, &mut Silent).unwrap_err();
+    assert!(err.to_string().contains("is not a finished `dgn train --algo bc` run"), "{err}");
+    for d in [bc, rl] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
 fn demos_without_a_reward_are_rejected_by_name() {
     let mut d = demos(2);
     d[1].rewards.iter_mut().for_each(|r| *r = 0.0);
@@ -250,4 +384,46 @@ fn demos_without_a_reward_are_rejected_by_name() {
     let err = train(&config("dgn", 100), &factory, &wrong, &dir, false, &mut Silent).unwrap_err();
     assert!(err.to_string().contains("differ from the env's (4, 2)"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Each baseline learns the toy task from 30 demos, evaluated on 50 episodes (one s.e. ≤ 0.07).
+/// Measured (seed 3): an untrained actor 0.00; BC 0.70 after 4 × 500 updates; IBRL 0.58–0.64
+/// over its first 1000 steps; RFT's pretrained actor 0.86; IQL 0.80 after 2000 offline updates
+/// and 0.98 after 500 online steps. The bounds sit ~3 s.e. below.
+#[test]
+fn each_baseline_learns_the_toy_task() {
+    let cfg = |algo: &str, steps: u64| {
+        let mut c = config(algo, steps);
+        c.demos.num = 30;
+        c.eval_every = 500;
+        c.eval_episodes = 50;
+        c.bc.epochs = 4;
+        c.bc.epoch_len = 500;
+        c.bc.eval_episodes = 50;
+        c.rft.pretrain_epochs = 4;
+        c.rft.pretrain_epoch_len = 500;
+        c.iql.offline_updates = 2000;
+        c
+    };
+    let run = |algo: &str, steps: u64| {
+        let dir = out_dir(&format!("learn-{algo}"));
+        let s = train(&cfg(algo, steps), &factory, &demos(30), &dir, false, &mut Silent).unwrap();
+        let pretrain = std::fs::read_to_string(dir.join("pretrain.csv")).unwrap_or_default();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let rates: Vec<f64> = s.evals.iter().map(|e| e.success_rate).collect();
+        (rates, pretrain)
+    };
+    let (untrained, _) = run("rlpd", 1);
+    assert!(untrained[0] <= 0.1, "an untrained actor: {untrained:?}");
+    let (bc, _) = run("bc", 1);
+    assert!(*bc.last().unwrap() >= 0.5, "BC: {bc:?}");
+    let (ibrl, _) = run("ibrl", 1000);
+    let mean = ibrl.iter().sum::<f64>() / ibrl.len() as f64;
+    assert!(mean >= 0.4, "IBRL: {ibrl:?}");
+    let (_, pretrain) = run("rft", 1);
+    let last = pretrain.lines().last().unwrap();
+    let rate: f64 = last.split(',').nth(1).unwrap().parse().unwrap();
+    assert!(rate >= 0.6, "RFT's pretrained actor: {pretrain}");
+    let (iql, _) = run("iql", 500);
+    assert!(iql[0] >= 0.6 && iql[1] >= 0.6, "IQL offline, then online: {iql:?}");
 }

@@ -57,7 +57,8 @@ enum Command {
     },
     /// Summarise a robomimic/robosuite demo file: demos, lengths, masks, keys, action ranges.
     Inspect { file: PathBuf },
-    /// Train DGN or RLPD on a task; writes config.toml, eval.csv, train.csv and checkpoints.
+    /// Train DGN or a baseline (RLPD, IBRL, RFT, IQL, BC) on a task; writes config.toml,
+    /// eval.csv, train.csv and checkpoints.
     Train(Box<TrainArgs>),
     /// Benchmarks.
     Bench {
@@ -142,7 +143,7 @@ struct TrainArgs {
     config: Option<PathBuf>,
     #[arg(long, value_parser = parse_task)]
     task: Option<TaskKind>,
-    /// dgn or rlpd.
+    /// rlpd, dgn, ibrl, rft, iql or bc.
     #[arg(long, value_parser = dgn_core::Algo::parse)]
     algo: Option<dgn_core::Algo>,
     /// paper (official 3x1024 nets) or cpu (3x256); picks the shipped config without --config.

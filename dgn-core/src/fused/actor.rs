@@ -182,6 +182,34 @@ impl FusedActor {
     /// One actor step from `∂L/∂μ` (`[B, action]`) at the last online forward: the gradient of
     /// every parameter, Adam at `lr`, then the target moves `tau` toward the new parameters.
     pub fn step(&mut self, obs: &[f32], d_mu: &[f32], lr: f64, tau: f64) {
+        self.backward(obs, d_mu);
+        self.p.step(lr, tau);
+    }
+
+    /// A step that leaves the target where it is (RFT's pretraining, BC), the gradient first
+    /// scaled to global L2 norm ≤ `max_grad_norm` as `torch.nn.utils.clip_grad_norm_` does
+    /// (`scale = max / (‖g‖ + 1e-6)` when below 1). Returns the norm before clipping.
+    pub fn step_untargeted(
+        &mut self,
+        obs: &[f32],
+        d_mu: &[f32],
+        lr: f64,
+        max_grad_norm: Option<f64>,
+    ) -> f64 {
+        self.backward(obs, d_mu);
+        let norm = self.p.grad.iter().map(|g| (*g as f64) * (*g as f64)).sum::<f64>().sqrt();
+        if let Some(max) = max_grad_norm {
+            let scale = max / (norm + 1e-6);
+            if scale < 1.0 {
+                self.p.grad.iter_mut().for_each(|g| *g *= scale as f32);
+            }
+        }
+        self.p.step_untargeted(lr);
+        norm
+    }
+
+    /// Fills the gradient of every parameter from `∂L/∂μ` at the last online forward.
+    fn backward(&mut self, obs: &[f32], d_mu: &[f32]) {
         let b = self.batch;
         let d = self.dims.clone();
         let n = self.offsets.len();
@@ -256,7 +284,6 @@ impl FusedActor {
                 dz = next;
             }
         }
-        self.p.step(lr, tau);
     }
 
     /// The gradient of the last [`step`](Self::step), burn's parameter order per layer

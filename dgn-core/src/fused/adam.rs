@@ -75,6 +75,11 @@ impl TrainedParams {
         adam_polyak_step(self.hyper, lr, &mut self.online, &self.grad, &mut self.adam, target);
     }
 
+    /// Adam along `grad` at `lr`; the target stays.
+    pub fn step_untargeted(&mut self, lr: f64) {
+        adam_polyak_step(self.hyper, lr, &mut self.online, &self.grad, &mut self.adam, None);
+    }
+
     /// Writes the Adam state (the parameters go to burn records).
     pub fn save_adam(&self, path: &Path) -> std::io::Result<()> {
         self.adam.save(path)

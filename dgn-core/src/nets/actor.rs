@@ -83,12 +83,58 @@ impl Actor {
         tanh(self.head.forward(x))
     }
 
+    /// [`forward`](Self::forward) with given dropout masks, one `[batch, hidden]` tensor of
+    /// `0` or `1/(1−p)` per hidden layer ([`dropout_masks`]) in place of burn's `Dropout`, which
+    /// draws from the device RNG and is a no-op off the autodiff device. IBRL's target actor
+    /// keeps dropout in its bootstraps (`q_agent.py:84-85, :423`): this is how, on a plain
+    /// device, from the run's counter-based streams.
+    pub fn forward_with_masks(&self, obs: Tensor<2>, masks: &[Tensor<2>]) -> Tensor<2> {
+        assert_eq!(masks.len(), self.hidden.len(), "one dropout mask per hidden layer");
+        let mut x = obs;
+        for (layer, mask) in self.hidden.iter().zip(masks) {
+            x = relu(layer.forward(x) * mask.clone());
+        }
+        tanh(self.head.forward(x))
+    }
+
+    /// The dropout probability of the hidden layers.
+    pub fn dropout_prob(&self) -> f64 {
+        self.dropout.prob
+    }
+
+    /// The hidden width (every hidden layer has it).
+    pub fn hidden_width(&self) -> usize {
+        self.hidden[0].weight.dims()[1]
+    }
+
     /// `(obs_dim, action_dim)`.
     pub fn dims(&self) -> (usize, usize) {
         let [obs, _] = self.hidden[0].weight.dims();
         let [_, act] = self.head.weight.dims();
         (obs, act)
     }
+}
+
+/// Inverted-dropout masks for `layers` hidden layers of `[rows, width]`: each entry `1/(1−p)`
+/// with probability `1 − p`, else 0 (`torch.nn.Dropout` in training mode), from `rng`.
+pub fn dropout_masks(
+    rng: &mut impl rand::Rng,
+    p: f64,
+    rows: usize,
+    width: usize,
+    layers: usize,
+    device: &Device,
+) -> Vec<Tensor<2>> {
+    use rand::RngExt;
+    let keep = (1.0 / (1.0 - p)) as f32;
+    (0..layers)
+        .map(|_| {
+            let m: Vec<f32> = (0..rows * width)
+                .map(|_| if rng.random::<f64>() < p { 0.0 } else { keep })
+                .collect();
+            crate::tensors::matrix(&m, rows, width, device)
+        })
+        .collect()
 }
 
 /// [`BcPolicy`] hyper-parameters: the actor's shape (`StateBcPolicy`, `bc/bc_policy.py:110-167`:
@@ -234,6 +280,35 @@ Actor {
         let xv = x.clone().without_autodiff();
         let c = eval.forward(xv.clone()).into_data();
         assert_eq!(c, eval.forward(xv).into_data());
+    }
+
+    /// Masks are 0 or 1/(1−p) at rate p; a forward with all-ones masks is the plain forward, and
+    /// with masks it equals the hand-masked layers.
+    #[test]
+    fn explicit_dropout_masks() {
+        let mut rng = crate::rng::stream_rng(1, crate::rng::Stream::Update, 0);
+        let m = dropout_masks(&mut rng, 0.5, 100, 40, 1, &dev());
+        let v = m[0].clone().into_data().try_into_vec::<f32>().unwrap();
+        assert!(v.iter().all(|x| *x == 0.0 || *x == 2.0));
+        let zeros = v.iter().filter(|x| **x == 0.0).count() as f64 / v.len() as f64;
+        // 4000 Bernoulli(0.5) draws: 5 s.e. = 5·√(0.25/4000) ≈ 0.04.
+        assert!((zeros - 0.5).abs() < 0.04, "{zeros}");
+        let actor = ActorConfig::new(3, 2).with_hidden(8).with_dropout(0.5).init(&dev());
+        let x = Tensor::<2>::random([4, 3], burn::tensor::Distribution::Default, &dev());
+        let ones: Vec<Tensor<2>> = (0..3).map(|_| Tensor::ones([4, 8], &dev())).collect();
+        let plain = actor.forward(x.clone()).into_data().try_into_vec::<f32>().unwrap();
+        let with = actor.forward_with_masks(x.clone(), &ones).into_data();
+        assert_eq!(with.try_into_vec::<f32>().unwrap(), plain);
+        let masks = dropout_masks(&mut rng, 0.5, 4, 8, 3, &dev());
+        let mut h = x.clone();
+        for (l, m) in actor.hidden.iter().zip(&masks) {
+            h = relu(l.forward(h) * m.clone());
+        }
+        let want = tanh(actor.head.forward(h)).into_data().try_into_vec::<f32>().unwrap();
+        let got = actor.forward_with_masks(x, &masks).into_data().try_into_vec::<f32>().unwrap();
+        assert_eq!(got, want);
+        assert_ne!(got, plain);
+        assert_eq!((actor.dropout_prob(), actor.hidden_width()), (0.5, 8));
     }
 
     #[test]

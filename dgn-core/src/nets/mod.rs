@@ -9,6 +9,7 @@
 //! | [`CovMlp`] | `[Linear(128) → ReLU → Dropout(0.5)]×2 → Linear(d(d+1)/2)` | `LearnedCov`, `learned_cov.py` |
 //! | [`GlobalCov`] | one learned `d(d+1)/2` vector | `global_cov_mat` |
 //! | [`BcPolicy`] | the actor's shape | `StateBcPolicy`, `bc/bc_policy.py` |
+//! | [`GaussianActor`] | `[Linear → ReLU]×3 →` (`Linear → tanh` mean, `Linear` log-std ∈ [−20, 2]) | `IQLFcActor`, `rl/iql_agent.py` |
 //!
 //! [`NetsConfig::paper`] has exactly the official sizes, [`NetsConfig::cpu`] smaller ones for
 //! 2-core machines.
@@ -16,10 +17,12 @@
 mod actor;
 mod cov;
 mod critic;
+mod gaussian_actor;
 
-pub use actor::{Actor, ActorConfig, BcPolicy, BcPolicyConfig};
+pub use actor::{dropout_masks, Actor, ActorConfig, BcPolicy, BcPolicyConfig};
 pub use cov::{CovMlp, CovMlpConfig, GlobalCov, GlobalCovConfig, NoiseCovariance};
 pub use critic::{CriticEnsemble, CriticEnsembleConfig, EnsembleLinear, EnsembleLinearConfig};
+pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
 
 use burn::config::Config;
 use burn::nn::Initializer;
@@ -30,13 +33,15 @@ pub fn torch_default_init() -> Initializer {
     Initializer::KaimingUniform { gain: 1.0 / 3f64.sqrt(), fan_out_only: false }
 }
 
-/// Which network sizes to use.
-#[derive(Config, Debug, Copy, PartialEq, Eq)]
-pub enum NetPreset {
-    /// Exactly the official sizes ([`NetsConfig::paper`]).
-    Paper,
-    /// Narrower actor, critic and BC nets for CPU runs ([`NetsConfig::cpu`]).
-    Cpu,
+named_enum! {
+    "preset";
+    /// Which network sizes to use.
+    pub enum Preset {
+        /// Exactly the official sizes ([`NetsConfig::paper`]: 3×1024 actor and critics).
+        Paper = "paper",
+        /// Narrower actor, critic and BC nets for CPU runs ([`NetsConfig::cpu`]: 3×256).
+        Cpu = "cpu",
+    }
 }
 
 /// Every network of a run.
@@ -56,10 +61,10 @@ pub struct NetsConfig {
 
 impl NetsConfig {
     /// The given preset.
-    pub fn preset(preset: NetPreset, obs_dim: usize, action_dim: usize) -> Self {
+    pub fn preset(preset: Preset, obs_dim: usize, action_dim: usize) -> Self {
         match preset {
-            NetPreset::Paper => Self::paper(obs_dim, action_dim),
-            NetPreset::Cpu => Self::cpu(obs_dim, action_dim),
+            Preset::Paper => Self::paper(obs_dim, action_dim),
+            Preset::Cpu => Self::cpu(obs_dim, action_dim),
         }
     }
 
@@ -119,7 +124,7 @@ mod tests {
 
     #[test]
     fn paper_preset_is_the_official_sizes() {
-        let p = NetsConfig::preset(NetPreset::Paper, 57, 7);
+        let p = NetsConfig::preset(Preset::Paper, 57, 7);
         assert_eq!((p.actor.hidden, p.actor.num_layers, p.actor.dropout), (1024, 3, 0.0));
         assert_eq!((p.critic.members, p.critic.hidden, p.critic.num_layers), (5, 1024, 3));
         assert!(p.critic.layer_norm);
@@ -131,7 +136,7 @@ mod tests {
 
     #[test]
     fn cpu_preset_only_narrows_the_big_nets() {
-        let c = NetsConfig::preset(NetPreset::Cpu, 57, 7);
+        let c = NetsConfig::preset(Preset::Cpu, 57, 7);
         let p = NetsConfig::paper(57, 7);
         assert_eq!((c.actor.hidden, c.critic.hidden, c.bc.hidden), (256, 256, 256));
         assert_eq!(c.cov, p.cov);
@@ -152,8 +157,9 @@ mod tests {
         let back = NetsConfig::load_binary(json.as_bytes()).unwrap();
         assert_eq!(back, c);
         assert!(json.contains("\"dropout\": 0.5"), "{json}");
-        let preset =
-            NetPreset::load_binary(burn::config::config_to_json(&NetPreset::Cpu).as_bytes());
-        assert_eq!(preset.unwrap(), NetPreset::Cpu);
+        assert_eq!(Preset::parse("cpu"), Ok(Preset::Cpu));
+        assert_eq!(Preset::Paper.name(), "paper");
+        let e = Preset::parse("gpu").unwrap_err();
+        assert!(e.contains("\"gpu\"") && e.contains("paper, cpu"), "{e}");
     }
 }

@@ -1,0 +1,221 @@
+//! Episodes without learning: evaluation rounds and warm-up, for every method. A policy here is
+//! a plain-device snapshot ([`EvalPolicy`]) that worker threads clone.
+
+use burn::tensor::Device;
+use rand::{Rng, RngExt};
+
+use crate::env::Env;
+use crate::ibrl::IbrlChoice;
+use crate::nets::{Actor, CriticEnsemble, GaussianActor};
+use crate::rng::{stream_rng, Stream};
+use crate::td3::ACTION_LIMIT;
+use crate::tensors::{host, matrix};
+use crate::trajectory::Trajectory;
+
+/// Evaluation reset seeds are `EVAL_SEED_BASE + round · episodes + i`, the same for every run
+/// seed (as `seed = (step // log_per_step) · num_eval_episode + i`, `train_rl.py:494-496`).
+pub const EVAL_SEED_BASE: u64 = 1 << 40;
+
+/// Makes environments: one for training, and one per evaluation worker.
+pub trait EnvFactory: Sync {
+    type Env: Env + Send;
+    fn make(&self) -> Result<Self::Env, String>;
+}
+
+impl<E: Env + Send, F: Fn() -> Result<E, String> + Sync> EnvFactory for F {
+    type Env = E;
+    fn make(&self) -> Result<E, String> {
+        self()
+    }
+}
+
+/// The evaluation action of each method.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // one per evaluation worker
+pub enum EvalPolicy {
+    /// `μ(s)`: TD3 / RLPD / DGN / RFT, and BC.
+    Mean(Actor),
+    /// IBRL: the soft choice between `μ(s)` and `π_BC(s)` by the target critic, sampled at
+    /// evaluation too (digest §3).
+    Ibrl { actor: Actor, choice: IbrlChoice, critic_target: CriticEnsemble, subset: usize },
+    /// IQL: the tanh mean of its Gaussian policy.
+    GaussianMean(GaussianActor),
+}
+
+impl EvalPolicy {
+    /// The action for one state; `rng` serves IBRL's choice.
+    pub fn act(&self, obs: &[f32], device: &Device, rng: &mut impl Rng) -> Vec<f32> {
+        let d = obs.len();
+        match self {
+            EvalPolicy::Mean(actor) => host(actor.forward(matrix(obs, 1, d, device))),
+            EvalPolicy::Ibrl { actor, choice, critic_target, subset } => {
+                let mu = host(actor.forward(matrix(obs, 1, d, device)));
+                let members = critic_target.members();
+                let min_q = |pair: &[i64], o: &[f32], a: &[f32]| {
+                    min_q_module(critic_target, pair, o, a, o.len() / d, device)
+                };
+                choice.select(obs, &mu, (members, *subset), rng, min_q).0
+            }
+            EvalPolicy::GaussianMean(actor) => {
+                let (mean, _) = actor.forward(matrix(obs, 1, d, device));
+                let lim = ACTION_LIMIT as f32;
+                host(mean).into_iter().map(|m| m.clamp(-lim, lim)).collect()
+            }
+        }
+    }
+}
+
+/// `min_{j∈pair} Qⱼ(s, a)` per row of `rows` states of a critic module on the plain device.
+pub fn min_q_module(
+    critic: &CriticEnsemble,
+    pair: &[i64],
+    obs: &[f32],
+    actions: &[f32],
+    rows: usize,
+    device: &Device,
+) -> Vec<f32> {
+    use burn::tensor::{Int, Tensor, TensorData};
+    let n = rows;
+    let idx = Tensor::<1, Int>::from_data(TensorData::new(pair.to_vec(), [pair.len()]), device);
+    let q = host(critic.select_members(idx).forward(
+        matrix(obs, n, obs.len() / n, device),
+        matrix(actions, n, actions.len() / n, device),
+    ));
+    (0..n).map(|i| q.iter().skip(i).step_by(n).fold(f32::INFINITY, |a, &v| a.min(v))).collect()
+}
+
+/// One episode of `policy` from reset seed `seed`: `(return, success, length)`.
+pub fn run_episode<E: Env>(
+    env: &mut E,
+    policy: &EvalPolicy,
+    device: &Device,
+    seed: u64,
+    horizon: usize,
+    rng: &mut impl Rng,
+) -> (f64, bool, usize) {
+    let mut obs = env.reset(seed);
+    let (mut ret, mut success) = (0.0, false);
+    for t in 0..horizon {
+        let a = policy.act(&obs, device, rng);
+        let s = env.step(&a);
+        ret += s.reward as f64;
+        success |= s.success;
+        obs = s.obs;
+        if s.terminated || s.truncated {
+            return (ret, success, t + 1);
+        }
+    }
+    (ret, success, horizon)
+}
+
+/// One row of `eval.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalRow {
+    pub step: u64,
+    pub success_rate: f64,
+    pub mean_return: f64,
+    pub episodes: usize,
+    pub mean_length: f64,
+}
+
+/// `episodes` episodes of `policy` spread over up to `workers` threads (environments made on
+/// demand into `envs`). Episode `i` of evaluation `round` resets from seed
+/// `EVAL_SEED_BASE + round·episodes + i` and draws IBRL's choices from stream `Eval` with
+/// the same counter, so the result does not depend on the thread count.
+pub fn evaluate<F: EnvFactory>(
+    factory: &F,
+    envs: &mut Vec<F::Env>,
+    policy: &EvalPolicy,
+    workers: usize,
+    episodes: usize,
+    horizon: usize,
+    (run_seed, round, step): (u64, u64, u64),
+) -> Result<EvalRow, String> {
+    let n = episodes;
+    let workers = workers.clamp(1, n.max(1));
+    while envs.len() < workers {
+        envs.push(factory.make()?);
+    }
+    let mut results = vec![(0.0f64, false, 0usize); n];
+    std::thread::scope(|s| {
+        let handles: Vec<_> = envs
+            .iter_mut()
+            .take(workers)
+            .enumerate()
+            .map(|(w, env)| {
+                let policy = policy.clone();
+                s.spawn(move || {
+                    let plain = Device::flex();
+                    (w..n)
+                        .step_by(workers)
+                        .map(|i| {
+                            let k = round * n as u64 + i as u64;
+                            let mut rng = stream_rng(run_seed, Stream::Eval, k);
+                            (
+                                i,
+                                run_episode(
+                                    env,
+                                    &policy,
+                                    &plain,
+                                    EVAL_SEED_BASE + k,
+                                    horizon,
+                                    &mut rng,
+                                ),
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (i, r) in h.join().expect("evaluation worker panicked") {
+                results[i] = r;
+            }
+        }
+    });
+    let nf = n.max(1) as f64;
+    Ok(EvalRow {
+        step,
+        success_rate: results.iter().filter(|r| r.1).count() as f64 / nf,
+        mean_return: results.iter().map(|r| r.0).sum::<f64>() / nf,
+        episodes: n,
+        mean_length: results.iter().map(|r| r.2 as f64).sum::<f64>() / nf,
+    })
+}
+
+/// How warm-up episodes act (`train_rl.py:336-346`): uniform random by default, the
+/// deterministic BC policy for IBRL and the pretrained actor for RFT.
+#[allow(clippy::large_enum_variant)] // one per run
+pub enum WarmupPolicy {
+    Uniform,
+    Policy(EvalPolicy),
+}
+
+/// Warm-up episode `k` of a run: reset seed and actions from the `WarmUp*` streams.
+pub fn warmup_episode<E: Env>(
+    env: &mut E,
+    policy: &WarmupPolicy,
+    run_seed: u64,
+    k: u64,
+    horizon: usize,
+) -> Trajectory {
+    let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
+    let mut rng = stream_rng(run_seed, Stream::WarmUp, k);
+    let plain = Device::flex();
+    let mut obs = env.reset(crate::rng::stream_seed(run_seed, Stream::WarmUpReset, k));
+    let mut traj = Trajectory::new(obs_dim, action_dim);
+    for _ in 0..horizon {
+        let a: Vec<f32> = match policy {
+            WarmupPolicy::Uniform => (0..action_dim).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            WarmupPolicy::Policy(p) => p.act(&obs, &plain, &mut rng),
+        };
+        let s = env.step(&a);
+        traj.push(&obs, &a, s.reward);
+        traj.success |= s.success;
+        obs = s.obs;
+        if s.terminated || s.truncated {
+            break;
+        }
+    }
+    traj
+}
