@@ -10,11 +10,12 @@ use rand::Rng;
 
 use crate::exploration::Exploration;
 use crate::iql::IqlAgent;
+use crate::nets::Actor;
 use crate::nets::NetsConfig;
 use crate::replay::{Batch, EpisodeReplay};
 use crate::rft::Rft;
 use crate::rollout::EvalPolicy;
-use crate::td3::{Td3Agent, UpdateStats};
+use crate::td3::{Td3Agent, Td3Nets, UpdateStats};
 
 /// A method's learner.
 #[allow(clippy::large_enum_variant)] // one per run
@@ -137,16 +138,20 @@ impl Agent {
         }
     }
 
-    /// Writes every net, target and optimiser state into checkpoint directory `dir`.
+    /// Writes every net as one record (`nets.bpk`) and the optimiser states beside it into
+    /// checkpoint directory `dir`.
     pub fn save(&self, dir: &Path) -> Result<(), String> {
+        let file = dir.join(NETS_FILE);
+        let err = |e: burn::store::RecordError| format!("{NETS_FILE}: {e}");
         match self {
-            Agent::Td3(a) => a.save_nets(dir),
+            Agent::Td3(a) => {
+                a.nets().save_file(file).map_err(err)?;
+                a.save_optimizers(dir)
+            }
             Agent::Rft(r) => {
-                r.td3.save_nets(dir)?;
-                r.reference
-                    .clone()
-                    .save_file(dir.join(RFT_REFERENCE))
-                    .map_err(|e| format!("{RFT_REFERENCE}: {e}"))
+                let nets = RftNets { td3: r.td3.nets(), reference: r.reference.clone() };
+                nets.save_file(file).map_err(err)?;
+                r.td3.save_optimizers(dir)
             }
             Agent::Iql(q) => q.save(dir),
         }
@@ -154,31 +159,27 @@ impl Agent {
 
     /// Replaces this agent's state by what [`save`](Self::save) wrote in `dir`.
     pub fn load(&mut self, dir: &Path, nets: &NetsConfig, device: &Device) -> Result<(), String> {
-        let load =
-            |file: &str| ModuleRecord::load(dir.join(file)).map_err(|e| format!("{file}: {e}"));
-        let load_td3 = |a: &mut Td3Agent| -> Result<(), String> {
-            let actor = nets.actor.init(device).try_load_record(load("actor.bpk")?);
-            let critic = nets.critic.init(device).try_load_record(load("critic.bpk")?);
-            let bootstrap = a.bootstrap.clone();
-            *a = Td3Agent::from_parts(
-                a.cfg.clone(),
-                actor.map_err(|e| format!("actor.bpk: {e}"))?,
-                critic.map_err(|e| format!("critic.bpk: {e}"))?,
-                device,
-            );
-            a.bootstrap = bootstrap;
-            a.load_nets_state(dir, nets)
-        };
+        let record =
+            || ModuleRecord::load(dir.join(NETS_FILE)).map_err(|e| format!("{NETS_FILE}: {e}"));
+        let shape = |e: burn::store::RecordError| format!("{NETS_FILE}: {e}");
         match self {
-            Agent::Td3(a) => load_td3(a),
+            Agent::Td3(a) => {
+                let n =
+                    Td3Nets::template(nets, device).try_load_record(record()?).map_err(shape)?;
+                let bootstrap = a.bootstrap.clone();
+                *a = Td3Agent::restore(a.cfg.clone(), n, dir, device)?;
+                a.bootstrap = bootstrap;
+                Ok(())
+            }
             Agent::Rft(r) => {
-                load_td3(&mut r.td3)?;
                 let plain = device.clone().inner();
-                r.reference = nets
-                    .actor
-                    .init(&plain)
-                    .try_load_record(load(RFT_REFERENCE)?)
-                    .map_err(|e| format!("{RFT_REFERENCE}: {e}"))?;
+                let template = RftNets {
+                    td3: Td3Nets::template(nets, device),
+                    reference: nets.actor.init(&plain),
+                };
+                let n = template.try_load_record(record()?).map_err(shape)?;
+                r.td3 = Td3Agent::restore(r.td3.cfg.clone(), n.td3, dir, device)?;
+                r.reference = n.reference;
                 Ok(())
             }
             Agent::Iql(q) => {
@@ -191,5 +192,12 @@ impl Agent {
     }
 }
 
-/// RFT's reference policy in a checkpoint.
-const RFT_REFERENCE: &str = "rft_reference.bpk";
+/// RFT's nets in a checkpoint: TD3's and the reference policy.
+#[derive(Module, Debug)]
+pub struct RftNets {
+    pub td3: Td3Nets,
+    pub reference: Actor,
+}
+
+/// The checkpoint record of every method's nets.
+const NETS_FILE: &str = "nets.bpk";

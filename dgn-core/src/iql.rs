@@ -30,10 +30,12 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::fused::adam::AdamHyper;
+use crate::fused::{FusedCritic, Params};
 use crate::nets::{CriticEnsemble, CriticEnsembleConfig, GaussianActor, GaussianActorConfig};
 use crate::replay::Batch;
 use crate::rng::fill_normal;
-use crate::td3::{choose_subset, reload_optimizer, ACTION_LIMIT};
+use crate::td3::{choose_subset, reload_optimizer, Learner, ACTION_LIMIT};
 use crate::tensors::{host, matrix, scalar};
 
 /// Every IQL hyper-parameter, with the official values (`QAgentConfig`,
@@ -68,6 +70,9 @@ pub struct IqlConfig {
     pub log_std_min: f64,
     /// Upper clamp of the actor's log-std (`iql_agent.py:443`).
     pub log_std_max: f64,
+    /// How Q and V train: `"fused"` (the hand-written ensemble learner of [`crate::fused`]) or
+    /// `"burn"` (autodiff, the reference); the Gaussian actor is always on burn.
+    pub learner: Learner,
 }
 
 impl Default for IqlConfig {
@@ -85,6 +90,7 @@ impl Default for IqlConfig {
             update_every: 1,
             log_std_min: -20.0,
             log_std_max: 2.0,
+            learner: Learner::Fused,
         }
     }
 }
@@ -158,13 +164,7 @@ pub fn gaussian_act<R: Rng>(
 }
 
 /// The checkpoint's file names.
-const Q_FILE: &str = "iql_q.bpk";
-const Q_TARGET_FILE: &str = "iql_q_target.bpk";
-const V_FILE: &str = "iql_v.bpk";
-const V_TARGET_FILE: &str = "iql_v_target.bpk";
-const ACTOR_FILE: &str = "iql_actor.bpk";
-const Q_OPTIM_FILE: &str = "iql_q_optim.bpk";
-const V_OPTIM_FILE: &str = "iql_v_optim.bpk";
+const NETS_FILE: &str = "nets.bpk";
 const ACTOR_OPTIM_FILE: &str = "iql_actor_optim.bpk";
 
 fn record_err(file: &'static str) -> impl Fn(burn::store::RecordError) -> String {
@@ -172,13 +172,13 @@ fn record_err(file: &'static str) -> impl Fn(burn::store::RecordError) -> String
 }
 
 /// The three nets' configs of an agent.
-struct IqlNets {
+struct IqlNetConfigs {
     q: CriticEnsembleConfig,
     v: CriticEnsembleConfig,
     actor: GaussianActorConfig,
 }
 
-impl IqlNets {
+impl IqlNetConfigs {
     /// Q: `MultiFcQ` on `[s, a]`; V: `MultiFcVQ`, the same body on `s` alone (`action_dim 0`,
     /// `iql_agent.py:374-417`); both 5 members with LayerNorm. The actor: `IQLFcActor`.
     fn new(cfg: &IqlConfig, obs_dim: usize, action_dim: usize, hidden: usize) -> Self {
@@ -202,17 +202,188 @@ impl IqlNets {
     }
 }
 
-/// The IQL learner: online Q, V and actor on an autodiff device with their Adam states; the Q
-/// and V targets on its plain inner device.
+/// A Q or V ensemble with its target and Adam state, on one of the two [`Learner`]s (as
+/// [`crate::td3::Critic`]). Losses are given as `(L, ∂L/∂values)` of the online values, so both
+/// learners take the same steps.
+#[allow(clippy::large_enum_variant)] // two per agent
+enum Ensemble {
+    /// Online module on the autodiff device, target on its plain inner device.
+    Burn {
+        online: CriticEnsemble,
+        target: CriticEnsemble,
+        opt: ModuleOptimizer,
+    },
+    Fused(Box<FusedCritic>),
+}
+
+/// Where an ensemble's Adam state lives in a checkpoint, by learner.
+struct EnsembleFiles {
+    burn_optim: &'static str,
+    fused_adam: &'static str,
+}
+
+const Q_FILES: EnsembleFiles =
+    EnsembleFiles { burn_optim: "iql_q_optim.bpk", fused_adam: "iql_q_adam.bin" };
+const V_FILES: EnsembleFiles =
+    EnsembleFiles { burn_optim: "iql_v_optim.bpk", fused_adam: "iql_v_adam.bin" };
+
+/// Every net of an IQL agent: a checkpoint stores them as one record (`nets.bpk`), the Adam
+/// states beside it.
+#[derive(Module, Debug)]
+pub struct IqlNets {
+    pub q: CriticEnsemble,
+    pub q_target: CriticEnsemble,
+    pub v: CriticEnsemble,
+    pub v_target: CriticEnsemble,
+    pub actor: GaussianActor,
+}
+
+impl Ensemble {
+    fn new(net: CriticEnsemble, learner: Learner, adam_eps: f64) -> Self {
+        // burn initialises parameters lazily, at first use: materialise them in module order
+        // (as `valid()` visits them) before the fused learner reads them in its own order, so
+        // both learners start from the same draws.
+        let _ = net.valid();
+        let hyper = AdamHyper::with_epsilon(adam_eps as f32);
+        match (learner, FusedCritic::from_modules(&net, &net, hyper)) {
+            (Learner::Fused, Ok(f)) => Ensemble::Fused(Box::new(f)),
+            _ => {
+                let opt = AdamConfig::new().with_epsilon(adam_eps as f32).init();
+                Ensemble::Burn { target: net.valid(), online: net, opt }
+            }
+        }
+    }
+
+    fn module(&self, which: Params, plain: &Device) -> CriticEnsemble {
+        match (self, which) {
+            (Ensemble::Burn { online, .. }, Params::Online) => online.valid(),
+            (Ensemble::Burn { target, .. }, Params::Target) => target.clone(),
+            (Ensemble::Fused(f), w) => f.to_module(w, plain),
+        }
+    }
+
+    fn members(&self) -> usize {
+        match self {
+            Ensemble::Burn { target, .. } => target.members(),
+            Ensemble::Fused(f) => f.shape().members,
+        }
+    }
+
+    /// Values `[K, n]` of `members` at the row-major input `x` (`[n, d_in]`), no gradient.
+    fn values(
+        &mut self,
+        which: Params,
+        members: &[i64],
+        x: &[f32],
+        n: usize,
+        plain: &Device,
+    ) -> Vec<f32> {
+        match self {
+            Ensemble::Burn { .. } => {
+                let net = self.module(which, plain);
+                let k = members.len();
+                let idx =
+                    Tensor::<1, Int>::from_data(TensorData::new(members.to_vec(), [k]), plain);
+                host(net.select_members(idx).forward_input(matrix(x, n, x.len() / n, plain)))
+            }
+            Ensemble::Fused(f) => {
+                let m: Vec<usize> = members.iter().map(|&k| k as usize).collect();
+                f.q_values(which, &m, x, n)
+            }
+        }
+    }
+
+    /// One Adam step (no Polyak) on `loss_grad(values) = (L, ∂L/∂values)` of every member's
+    /// online values at `x`; returns `L`.
+    fn step(
+        &mut self,
+        x: &[f32],
+        n: usize,
+        lr: f64,
+        device: &Device,
+        loss_grad: impl FnOnce(&[f32]) -> (f64, Vec<f32>),
+    ) -> f64 {
+        match self {
+            Ensemble::Burn { online, target, opt } => {
+                let out = online.forward_input(matrix(x, n, x.len() / n, device)); // [M, n]
+                let [m, _] = out.dims();
+                let (loss, d) = loss_grad(&host(out.clone().detach()));
+                // `Σ out · ∂L/∂out` has the loss's gradient in the parameters.
+                let surrogate = (out * matrix(&d, m, n, device)).sum();
+                let grads = GradientsParams::from_grads(surrogate.backward(), &*online);
+                let old = std::mem::replace(online, target.clone());
+                *online = opt.step(lr, old, grads);
+                loss
+            }
+            Ensemble::Fused(f) => f.step_with(x, n, lr, loss_grad),
+        }
+    }
+
+    fn polyak(&mut self, tau: f64) {
+        match self {
+            Ensemble::Burn { online, target, .. } => {
+                let old = std::mem::replace(target, online.valid());
+                *target = crate::polyak::soft_update(old, &*online, tau);
+            }
+            Ensemble::Fused(f) => f.polyak(tau),
+        }
+    }
+
+    fn save_optimizer(&self, dir: &Path, files: &EnsembleFiles) -> Result<(), String> {
+        match self {
+            Ensemble::Burn { opt, .. } => {
+                opt.save(dir.join(files.burn_optim)).map_err(record_err(files.burn_optim))
+            }
+            Ensemble::Fused(f) => f
+                .save_adam(&dir.join(files.fused_adam))
+                .map_err(|e| format!("{}: {e}", files.fused_adam)),
+        }
+    }
+
+    /// The ensemble around checkpointed nets (`online` on the autodiff device), on `learner`,
+    /// with the Adam state `save_optimizer` wrote; a checkpoint of the other learner is refused
+    /// with the setting that reads it.
+    fn restore(
+        online: CriticEnsemble,
+        target: CriticEnsemble,
+        files: &EnsembleFiles,
+        (learner, adam_eps): (Learner, f64),
+        dir: &Path,
+    ) -> Result<Self, String> {
+        let fused = learner == Learner::Fused;
+        let (want, other, name) = if fused {
+            (files.fused_adam, files.burn_optim, "burn")
+        } else {
+            (files.burn_optim, files.fused_adam, "fused")
+        };
+        if !dir.join(want).exists() && dir.join(other).exists() {
+            return Err(format!(
+                "{want} is missing: this checkpoint was trained with iql.learner = \"{name}\"; \
+                 to resume it, set learner = \"{name}\" under [iql] in the run's config.toml"
+            ));
+        }
+        let mut e = Ensemble::new(online, learner, adam_eps);
+        match &mut e {
+            Ensemble::Burn { target: t, opt, .. } => {
+                *t = target;
+                reload_optimizer(opt, dir, files.burn_optim)?;
+            }
+            Ensemble::Fused(f) => {
+                f.set_target(&target)?;
+                f.load_adam(&dir.join(files.fused_adam))?;
+            }
+        }
+        Ok(e)
+    }
+}
+
+/// The IQL learner: Q and V ensembles with their targets (fused or burn, `learner`), and the
+/// Gaussian actor on burn's autodiff.
 pub struct IqlAgent {
     pub cfg: IqlConfig,
-    q: CriticEnsemble,
-    q_target: CriticEnsemble,
-    v: CriticEnsemble,
-    v_target: CriticEnsemble,
+    q: Ensemble,
+    v: Ensemble,
     actor: GaussianActor,
-    q_opt: ModuleOptimizer,
-    v_opt: ModuleOptimizer,
     actor_opt: ModuleOptimizer,
     /// Plain-device copy of the actor for rollouts, refreshed after every actor step.
     actor_eval: GaussianActor,
@@ -234,33 +405,35 @@ impl IqlAgent {
         device: &Device,
     ) -> Self {
         let device = if device.is_autodiff() { device.clone() } else { device.clone().autodiff() };
-        let nets = IqlNets::new(&cfg, obs_dim, action_dim, hidden);
+        let nets = IqlNetConfigs::new(&cfg, obs_dim, action_dim, hidden);
         let q = nets.q.init(&device);
         let v = nets.v.init(&device);
         let actor = nets.actor.init(&device);
+        // burn draws a parameter's initial values at its first use: materialise the three nets
+        // here, in this order, under the caller's seeded RNG.
+        let _ = (q.valid(), v.valid(), actor.valid());
+        let (q, v) = (
+            Ensemble::new(q, cfg.learner, cfg.adam_eps),
+            Ensemble::new(v, cfg.learner, cfg.adam_eps),
+        );
         Self::from_parts(cfg, q, v, actor, &device)
     }
 
-    /// An agent around online nets on the autodiff `device`, targets copied from them, fresh
-    /// Adam states.
+    /// An agent around given ensembles and an online actor on the autodiff `device`.
     fn from_parts(
         cfg: IqlConfig,
-        q: CriticEnsemble,
-        v: CriticEnsemble,
+        q: Ensemble,
+        v: Ensemble,
         actor: GaussianActor,
         device: &Device,
     ) -> Self {
         let (obs_dim, action_dim) = actor.dims();
         let adam = AdamConfig::new().with_epsilon(cfg.adam_eps as f32);
         Self {
-            q_target: q.valid(),
-            v_target: v.valid(),
             actor_eval: actor.valid(),
             q,
             v,
             actor,
-            q_opt: adam.init(),
-            v_opt: adam.init(),
             actor_opt: adam.init(),
             cfg,
             device: device.clone(),
@@ -287,22 +460,22 @@ impl IqlAgent {
 
     /// The online Q ensemble on the plain device.
     pub fn q_online(&self) -> CriticEnsemble {
-        self.q.valid()
+        self.q.module(Params::Online, &self.plain)
     }
 
     /// The Q target (no loss reads it; kept because the official agent keeps it).
     pub fn q_target(&self) -> CriticEnsemble {
-        self.q_target.clone()
+        self.q.module(Params::Target, &self.plain)
     }
 
     /// The online V ensemble on the plain device.
     pub fn v_online(&self) -> CriticEnsemble {
-        self.v.valid()
+        self.v.module(Params::Online, &self.plain)
     }
 
     /// The V target, which bootstraps Q.
     pub fn v_target(&self) -> CriticEnsemble {
-        self.v_target.clone()
+        self.v.module(Params::Target, &self.plain)
     }
 
     /// Actions for one or more rows of states: sampled with `rng`, the mean without
@@ -321,16 +494,16 @@ impl IqlAgent {
         IqlStats { v_loss, actor_loss, q_loss, q_mean, adv_mean, weight_mean }
     }
 
+    fn sa(&self, b: &Batch) -> Vec<f32> {
+        concat_rows(&b.obs, self.obs_dim, &b.actions, self.action_dim)
+    }
+
     /// `min_{j ∈ K} Qⱼ(s, a)` over one random subset `K` of the online Q (`forward_k`,
     /// `iql_agent.py:697-701`), without gradient.
-    fn q_subset_min(&self, b: &Batch, rng: &mut impl Rng) -> Vec<f32> {
-        let n = b.size;
+    fn q_subset_min(&mut self, b: &Batch, rng: &mut impl Rng) -> Vec<f32> {
         let subset = choose_subset(rng, self.q.members(), self.cfg.target_subset);
-        let k = subset.len();
-        let idx = Tensor::<1, Int>::from_data(TensorData::new(subset, [k]), &self.plain);
-        let obs = matrix(&b.obs, n, self.obs_dim, &self.plain);
-        let act = matrix(&b.actions, n, self.action_dim, &self.plain);
-        min_rows(&host(self.q.valid().select_members(idx).forward(obs, act)), n)
+        let x = self.sa(b);
+        min_rows(&self.q.values(Params::Online, &subset, &x, b.size, &self.plain), b.size)
     }
 
     /// Step 1: the expectile regression of every V member onto `min_{K₁} Q(s, a)`; returns the
@@ -341,33 +514,34 @@ impl IqlAgent {
     pub(crate) fn update_v(&mut self, b: &Batch, rng: &mut impl Rng) -> f64 {
         let n = b.size;
         let q = self.q_subset_min(b, rng);
-        let v = self.v.forward_input(matrix(&b.obs, n, self.obs_dim, &self.device)); // [M, n]
-        let [m, _] = v.dims();
-        let v_host = host(v.clone().detach());
-        let w: Vec<f32> = v_host
-            .iter()
-            .enumerate()
-            .map(|(i, v)| expectile_weight(q[i % n] - v, self.cfg.expectile))
-            .collect();
-        let q = matrix(&q, 1, n, &self.device).expand([m, n]);
-        let w = matrix(&w, m, n, &self.device);
-        let loss = (w * (q - v).square()).mean();
-        let loss_value = scalar(loss.clone().detach());
-        let grads = GradientsParams::from_grads(loss.backward(), &self.v);
-        let v = std::mem::replace(&mut self.v, self.v_target.clone());
-        self.v = self.v_opt.step(self.cfg.lr, v, grads);
-        loss_value
+        let tau = self.cfg.expectile;
+        self.v.step(&b.obs, n, self.cfg.lr, &self.device, |v| {
+            let count = v.len() as f64;
+            let mut loss = 0f64;
+            let grad = v
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    let diff = q[i % n] - v;
+                    let w = expectile_weight(diff, tau);
+                    loss += (w * diff * diff) as f64;
+                    -2.0 * w * diff / count as f32
+                })
+                .collect();
+            (loss / count, grad)
+        })
     }
 
     /// Step 2: advantage-weighted regression of the actor onto the dataset actions; returns
     /// `(loss, mean advantage, mean weight)` before the step. Draws nothing.
     pub(crate) fn update_actor(&mut self, b: &Batch) -> (f64, f64, f64) {
         let n = b.size;
-        let obs_p = matrix(&b.obs, n, self.obs_dim, &self.plain);
-        let act_p = matrix(&b.actions, n, self.action_dim, &self.plain);
         // All 5 of each, no subset (`iql_agent.py:731-734`).
-        let q = min_rows(&host(self.q.valid().forward(obs_p.clone(), act_p)), n);
-        let v = min_rows(&host(self.v.valid().forward_input(obs_p)), n);
+        let all_q: Vec<i64> = (0..self.q.members() as i64).collect();
+        let all_v: Vec<i64> = (0..self.v.members() as i64).collect();
+        let x = self.sa(b);
+        let q = min_rows(&self.q.values(Params::Online, &all_q, &x, n, &self.plain), n);
+        let v = min_rows(&self.v.values(Params::Online, &all_v, &b.obs, n, &self.plain), n);
         let w = awr_weights(&q, &v, self.cfg.beta, self.cfg.weight_clip);
         let adv_mean = q.iter().zip(&v).map(|(q, v)| (q - v) as f64).sum::<f64>() / n as f64;
         let weight_mean = w.iter().map(|&w| w as f64).sum::<f64>() / n as f64;
@@ -386,59 +560,64 @@ impl IqlAgent {
     /// `y = Rₙ + bootstrap · min_{j ∈ K} V̄ⱼ(s')` over one random subset `K` of the V targets
     /// (`iql_agent.py:657-660`). Only the drawn members are evaluated; the official code
     /// evaluates all 5 and indexes, with the same values. Draws `K` from `rng`.
-    pub fn q_target_values(&self, b: &Batch, rng: &mut impl Rng) -> Vec<f32> {
+    pub fn q_target_values(&mut self, b: &Batch, rng: &mut impl Rng) -> Vec<f32> {
         let n = b.size;
-        let subset = choose_subset(rng, self.v_target.members(), self.cfg.target_subset);
-        let k = subset.len();
-        let idx = Tensor::<1, Int>::from_data(TensorData::new(subset, [k]), &self.plain);
-        let next = matrix(&b.next_obs, n, self.obs_dim, &self.plain);
-        let v_next = min_rows(&host(self.v_target.select_members(idx).forward_input(next)), n);
+        let subset = choose_subset(rng, self.v.members(), self.cfg.target_subset);
+        let v_next =
+            min_rows(&self.v.values(Params::Target, &subset, &b.next_obs, n, &self.plain), n);
         (0..n).map(|i| b.rewards[i] + b.bootstrap[i] * v_next[i]).collect()
     }
 
     /// Step 3: the TD regression of every Q member onto [`q_target_values`]; returns `(loss,
     /// mean Q)` before the step. Σ over members, mean over the batch (`iql_agent.py:665`).
     /// Draws `K₂` from `rng`.
+    ///
+    /// [`q_target_values`]: Self::q_target_values
     pub(crate) fn update_q(&mut self, b: &Batch, rng: &mut impl Rng) -> (f64, f64) {
         let n = b.size;
         let y = self.q_target_values(b, rng);
-        let obs = matrix(&b.obs, n, self.obs_dim, &self.device);
-        let act = matrix(&b.actions, n, self.action_dim, &self.device);
-        let q = self.q.forward(obs, act); // [M, n]
-        let [m, _] = q.dims();
-        let q_mean = scalar(q.clone().detach().mean());
-        let y = matrix(&y, 1, n, &self.device).expand([m, n]);
-        let loss = (q - y).square().sum_dim(0).mean();
-        let loss_value = scalar(loss.clone().detach());
-        let grads = GradientsParams::from_grads(loss.backward(), &self.q);
-        let q = std::mem::replace(&mut self.q, self.q_target.clone());
-        self.q = self.q_opt.step(self.cfg.lr, q, grads);
-        (loss_value, q_mean)
+        let x = self.sa(b);
+        let mut q_mean = 0.0;
+        let loss = self.q.step(&x, n, self.cfg.lr, &self.device, |q| {
+            q_mean = q.iter().map(|&v| v as f64).sum::<f64>() / q.len() as f64;
+            let mut loss = 0f64;
+            let grad = q
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    let e = v - y[i % n];
+                    loss += (e * e) as f64;
+                    2.0 * e / n as f32
+                })
+                .collect();
+            (loss / n as f64, grad)
+        });
+        (loss, q_mean)
     }
 
     /// Step 4: both targets move `tau` toward their online nets (`iql_agent.py:808-809`).
     pub(crate) fn soft_update_targets(&mut self) {
-        let tau = self.cfg.tau;
-        let q_target = std::mem::replace(&mut self.q_target, self.q.valid());
-        self.q_target = crate::polyak::soft_update(q_target, &self.q, tau);
-        let v_target = std::mem::replace(&mut self.v_target, self.v.valid());
-        self.v_target = crate::polyak::soft_update(v_target, &self.v, tau);
+        self.q.polyak(self.cfg.tau);
+        self.v.polyak(self.cfg.tau);
     }
 
-    /// Writes the five nets and the three Adam states into the checkpoint directory `dir`
-    /// (`iql_q.bpk`, `iql_q_target.bpk`, `iql_v.bpk`, `iql_v_target.bpk`, `iql_actor.bpk`,
-    /// `iql_{q,v,actor}_optim.bpk`).
+    /// Plain-device copies of every net, for a checkpoint record.
+    pub fn nets(&self) -> IqlNets {
+        IqlNets {
+            q: self.q_online(),
+            q_target: self.q_target(),
+            v: self.v_online(),
+            v_target: self.v_target(),
+            actor: self.actor_eval.clone(),
+        }
+    }
+
+    /// Writes the nets as one record (`nets.bpk`) and the Adam states (`iql_{q,v}_optim.bpk`
+    /// or the fused learner's `iql_{q,v}_adam.bin`, `iql_actor_optim.bpk`) into `dir`.
     pub fn save(&self, dir: &Path) -> Result<(), String> {
-        let save = |m: &CriticEnsemble, f: &'static str| {
-            m.clone().save_file(dir.join(f)).map_err(record_err(f))
-        };
-        save(&self.q.valid(), Q_FILE)?;
-        save(&self.q_target, Q_TARGET_FILE)?;
-        save(&self.v.valid(), V_FILE)?;
-        save(&self.v_target, V_TARGET_FILE)?;
-        self.actor_eval.clone().save_file(dir.join(ACTOR_FILE)).map_err(record_err(ACTOR_FILE))?;
-        self.q_opt.save(dir.join(Q_OPTIM_FILE)).map_err(record_err(Q_OPTIM_FILE))?;
-        self.v_opt.save(dir.join(V_OPTIM_FILE)).map_err(record_err(V_OPTIM_FILE))?;
+        self.nets().save_file(dir.join(NETS_FILE)).map_err(record_err(NETS_FILE))?;
+        self.q.save_optimizer(dir, &Q_FILES)?;
+        self.v.save_optimizer(dir, &V_FILES)?;
         self.actor_opt.save(dir.join(ACTOR_OPTIM_FILE)).map_err(record_err(ACTOR_OPTIM_FILE))
     }
 
@@ -454,26 +633,31 @@ impl IqlAgent {
     ) -> Result<Self, String> {
         let device = if device.is_autodiff() { device.clone() } else { device.clone().autodiff() };
         let plain = device.clone().inner();
-        let nets = IqlNets::new(&cfg, obs_dim, action_dim, hidden).zeroed();
-        let load = |f: &'static str| ModuleRecord::load(dir.join(f)).map_err(record_err(f));
-        let critic = |c: &CriticEnsembleConfig, d: &Device, f: &'static str| {
-            c.init(d).try_load_record(load(f)?).map_err(record_err(f))
+        let c = IqlNetConfigs::new(&cfg, obs_dim, action_dim, hidden).zeroed();
+        let template = IqlNets {
+            q: c.q.init(&device),
+            q_target: c.q.init(&plain),
+            v: c.v.init(&device),
+            v_target: c.v.init(&plain),
+            actor: c.actor.init(&device),
         };
-        let actor = nets
-            .actor
-            .init(&device)
-            .try_load_record(load(ACTOR_FILE)?)
-            .map_err(record_err(ACTOR_FILE))?;
-        let q = critic(&nets.q, &device, Q_FILE)?;
-        let v = critic(&nets.v, &device, V_FILE)?;
-        let mut agent = Self::from_parts(cfg, q, v, actor, &device);
-        agent.q_target = critic(&nets.q, &plain, Q_TARGET_FILE)?;
-        agent.v_target = critic(&nets.v, &plain, V_TARGET_FILE)?;
-        reload_optimizer(&mut agent.q_opt, dir, Q_OPTIM_FILE)?;
-        reload_optimizer(&mut agent.v_opt, dir, V_OPTIM_FILE)?;
+        let record = ModuleRecord::load(dir.join(NETS_FILE)).map_err(record_err(NETS_FILE))?;
+        let n = template.try_load_record(record).map_err(record_err(NETS_FILE))?;
+        let learner = (cfg.learner, cfg.adam_eps);
+        let q = Ensemble::restore(n.q, n.q_target, &Q_FILES, learner, dir)?;
+        let v = Ensemble::restore(n.v, n.v_target, &V_FILES, learner, dir)?;
+        let mut agent = Self::from_parts(cfg, q, v, n.actor, &device);
         reload_optimizer(&mut agent.actor_opt, dir, ACTOR_OPTIM_FILE)?;
         Ok(agent)
     }
+}
+
+/// Rows `[a_i, b_i]` of two row-major matrices with `da` and `db` columns.
+fn concat_rows(a: &[f32], da: usize, b: &[f32], db: usize) -> Vec<f32> {
+    a.chunks_exact(da)
+        .zip(b.chunks_exact(db))
+        .flat_map(|(x, y)| x.iter().chain(y).copied())
+        .collect()
 }
 
 #[cfg(test)]
@@ -612,7 +796,9 @@ mod tests {
     /// its step; recomputed in f64 from the nets' outputs and the Gaussian density.
     #[test]
     fn actor_loss_is_the_clipped_awr_loss_on_min5_q_and_v() {
-        let mut ag = agent_with(IqlConfig { beta: 30.0, ..Default::default() });
+        // After one V step at this init the advantages span [−0.63, 0.010]: β = 1000 clips the
+        // top row and leaves the rest below 100.
+        let mut ag = agent_with(IqlConfig { beta: 1000.0, ..Default::default() });
         let b = batch_k(32, 2);
         ag.update_v(&b, &mut rng(1));
         let (q, v) = (q_of(&ag, &b), v_of(&ag.v_online(), &b.obs));
@@ -622,7 +808,7 @@ mod tests {
             let min5 =
                 |x: &[f32]| (0..5).map(|k| x[k * 32 + i] as f64).fold(f64::INFINITY, f64::min);
             let a = min5(&q) - min5(&v);
-            let w = (30.0 * a).exp().min(100.0);
+            let w = (1000.0 * a).exp().min(100.0);
             clipped += (w == 100.0) as usize;
             let lp: f64 = (0..ACT)
                 .map(|j| {
@@ -640,7 +826,7 @@ mod tests {
             adv += a / 32.0;
             wsum += w / 32.0;
         }
-        assert!(clipped > 0 && clipped < 32, "β = 30 should clip some rows: {clipped}");
+        assert!(clipped > 0 && clipped < 32, "β = 1000 should clip some rows: {clipped}");
         let (loss, adv_mean, weight_mean) = ag.update_actor(&b);
         // Measured: ≤ 6e-8 relative (f32 nets, f64 reference).
         assert!(rel_close(loss, want, 1e-5), "{loss} vs {want}");
@@ -651,7 +837,7 @@ mod tests {
     /// `y = R + bootstrap · min over the drawn pair of V targets at s'`.
     #[test]
     fn q_target_is_the_min_of_a_random_pair_of_v_targets() {
-        let ag = agent();
+        let mut ag = agent();
         let b = batch_k(16, 3);
         let y = ag.q_target_values(&b, &mut rng(2));
         let pair = choose_subset(&mut rng(2), 5, 2);
@@ -670,7 +856,7 @@ mod tests {
     fn update_bootstraps_q_from_the_second_subset_draw() {
         let mut ag = agent();
         let b = batch_k(32, 4);
-        let mut replay = rng(3);
+        let mut replay = rng(5);
         let (first, second) = (choose_subset(&mut replay, 5, 2), choose_subset(&mut replay, 5, 2));
         let set = |s: &[i64]| (s[0].min(s[1]), s[0].max(s[1]));
         assert_ne!(set(&first), set(&second), "pick a stream whose two pairs differ");
@@ -687,8 +873,9 @@ mod tests {
                 .sum::<f64>()
         };
         let (want, other) = (loss_with(&second), loss_with(&first));
+        eprintln!("DBG {first:?} {second:?} vt {:?} q {:?}", &vt[..6], &q[..4]);
         assert!(!rel_close(other, want, 1e-3), "the pairs give the same loss: {other} vs {want}");
-        let stats = ag.update(&b, &mut rng(3));
+        let stats = ag.update(&b, &mut rng(5));
         assert!(rel_close(stats.q_loss, want, 1e-5), "{} vs {want}", stats.q_loss);
         let q_mean = q.iter().map(|&x| x as f64).sum::<f64>() / q.len() as f64;
         assert!(rel_close(stats.q_mean, q_mean, 1e-5), "{} vs {q_mean}", stats.q_mean);
@@ -745,6 +932,39 @@ mod tests {
         assert!(end < 0.3 * start, "policy-mean MSE {start} → {end}");
     }
 
+    /// The two learners of Q and V train alike: 200 updates (one init, one RNG stream, four
+    /// fixed batches, the official rates) give the same losses within `TOL` relative, and the
+    /// burn agent's checkpoint is refused by the fused one by name.
+    #[test]
+    fn fused_and_burn_ensembles_agree_over_200_updates() {
+        const TOL: f64 = 2e-4;
+        let mk = |learner| agent_with(IqlConfig { learner, ..Default::default() });
+        let (mut fused, mut burn) = (mk(Learner::Fused), mk(Learner::Burn));
+        assert!(matches!((&fused.q, &fused.v), (Ensemble::Fused(_), Ensemble::Fused(_))));
+        assert!(matches!((&burn.q, &burn.v), (Ensemble::Burn { .. }, Ensemble::Burn { .. })));
+        let batches: Vec<Batch> = (0..4).map(|k| batch_k(64, 20 + k)).collect();
+        let mut worst = 0f64;
+        for i in 0..200 {
+            let b = &batches[i % 4];
+            let (f, r) = (fused.update(b, &mut rng(i as u64)), burn.update(b, &mut rng(i as u64)));
+            for (x, y) in [(f.v_loss, r.v_loss), (f.q_loss, r.q_loss), (f.actor_loss, r.actor_loss)]
+            {
+                worst = worst.max((x - y).abs() / y.abs().max(1e-3));
+            }
+        }
+        assert!(worst <= TOL, "worst relative difference {worst:.2e}");
+        let dir = std::env::temp_dir().join(format!("dgn-iql-learner-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        burn.save(&dir).unwrap();
+        let cfg = IqlConfig::default();
+        let err = IqlAgent::load(cfg, OBS, ACT, 16, &dir, &Device::flex()).err().unwrap();
+        assert!(
+            err.contains("iql_q_adam.bin is missing") && err.contains("learner = \"burn\""),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     /// Two agents from one seed, fed one RNG stream, give bit-identical stats and actions.
     #[test]
     fn updates_are_deterministic() {
@@ -782,7 +1002,7 @@ mod tests {
     }
 
     /// save → load gives identical nets, and the next update is bit-for-bit the same (the Adam
-    /// states travel too). A missing file is named.
+    /// states travel too). A wrong width and a missing file are named.
     #[test]
     fn checkpoint_round_trip_is_bit_exact() {
         let dir = std::env::temp_dir().join(format!("dgn-iql-ckpt-{}", std::process::id()));
@@ -798,11 +1018,14 @@ mod tests {
         assert_eq!(snapshot(&back, &b), snapshot(&ag, &b));
         assert_eq!(back.update(&b, &mut rng(50)), ag.update(&b, &mut rng(50)));
         assert_eq!(snapshot(&back, &b), snapshot(&ag, &b));
-        std::fs::remove_file(dir.join("iql_v_target.bpk")).unwrap();
-        let err = IqlAgent::load(IqlConfig::default(), OBS, ACT, 16, &dir, &dev).err().unwrap();
-        assert!(err.starts_with("iql_v_target.bpk"), "{err}");
         let err = IqlAgent::load(IqlConfig::default(), OBS, ACT, 32, &dir, &dev).err().unwrap();
-        assert!(err.starts_with("iql_actor.bpk"), "a wrong width is refused: {err}");
+        assert!(err.starts_with("nets.bpk"), "a wrong width is refused: {err}");
+        std::fs::remove_file(dir.join("iql_v_adam.bin")).unwrap();
+        let err = IqlAgent::load(IqlConfig::default(), OBS, ACT, 16, &dir, &dev).err().unwrap();
+        assert!(err.contains("iql_v_adam.bin"), "{err}");
+        std::fs::remove_file(dir.join("nets.bpk")).unwrap();
+        let err = IqlAgent::load(IqlConfig::default(), OBS, ACT, 16, &dir, &dev).err().unwrap();
+        assert!(err.starts_with("nets.bpk"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

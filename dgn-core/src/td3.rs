@@ -19,7 +19,6 @@ use std::path::Path;
 
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::store::ModuleRecord;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -158,29 +157,42 @@ pub enum Policy {
     Fused(Box<FusedActor>),
 }
 
-/// A checkpoint's files for one net: parameters as burn records on both learners, the Adam state
-/// as burn's record or the fused learner's own file.
-struct NetFiles {
-    online: &'static str,
-    target: &'static str,
+/// Every net of a TD3 agent. A checkpoint stores them as one record; the Adam states go beside
+/// it (burn records, or the fused learner's own files).
+#[derive(Module, Debug)]
+pub struct Td3Nets {
+    pub actor: Actor,
+    pub actor_target: Actor,
+    pub critic: CriticEnsemble,
+    pub critic_target: CriticEnsemble,
+}
+
+impl Td3Nets {
+    /// The structure `nets` describes, online nets on the autodiff `device` and targets on its
+    /// plain inner device, to load a record into.
+    pub fn template(nets: &NetsConfig, device: &Device) -> Self {
+        let plain = device.clone().inner();
+        Self {
+            actor: nets.actor.init(device),
+            actor_target: nets.actor.init(&plain),
+            critic: nets.critic.init(device),
+            critic_target: nets.critic.init(&plain),
+        }
+    }
+}
+
+/// Where a net's Adam state lives in a checkpoint, by learner.
+struct AdamFiles {
     burn_optim: &'static str,
     fused_adam: &'static str,
 }
 
-const CRITIC_FILES: NetFiles = NetFiles {
-    online: "critic.bpk",
-    target: "critic_target.bpk",
-    burn_optim: "critic_optim.bpk",
-    fused_adam: "critic_adam.bin",
-};
-const ACTOR_FILES: NetFiles = NetFiles {
-    online: "actor.bpk",
-    target: "actor_target.bpk",
-    burn_optim: "actor_optim.bpk",
-    fused_adam: "actor_adam.bin",
-};
+const CRITIC_ADAM: AdamFiles =
+    AdamFiles { burn_optim: "critic_optim.bpk", fused_adam: "critic_adam.bin" };
+const ACTOR_ADAM: AdamFiles =
+    AdamFiles { burn_optim: "actor_optim.bpk", fused_adam: "actor_adam.bin" };
 
-impl NetFiles {
+impl AdamFiles {
     /// Refuses a checkpoint written by the other learner, naming the setting that reads it.
     fn check(&self, dir: &Path, fused: bool) -> Result<(), String> {
         let (want, other, name) = if fused {
@@ -613,14 +625,19 @@ impl Td3Agent {
         stats
     }
 
-    /// Writes the actor's and the critic's parameters, targets and Adam states into checkpoint
-    /// directory `dir` (the file names are in `ACTOR_FILES` and `CRITIC_FILES`).
-    pub fn save_nets(&self, dir: &Path) -> Result<(), String> {
-        let (a, c) = (&ACTOR_FILES, &CRITIC_FILES);
-        self.actor_online().save_file(dir.join(a.online)).map_err(record_err(a.online))?;
-        self.actor_target().save_file(dir.join(a.target)).map_err(record_err(a.target))?;
-        self.critic_online().save_file(dir.join(c.online)).map_err(record_err(c.online))?;
-        self.critic_target().save_file(dir.join(c.target)).map_err(record_err(c.target))?;
+    /// Plain-device copies of every net, for a checkpoint record.
+    pub fn nets(&self) -> Td3Nets {
+        Td3Nets {
+            actor: self.actor_online(),
+            actor_target: self.actor_target(),
+            critic: self.critic_online(),
+            critic_target: self.critic_target(),
+        }
+    }
+
+    /// Writes the Adam states of the actor and the critic into checkpoint directory `dir`.
+    pub fn save_optimizers(&self, dir: &Path) -> Result<(), String> {
+        let (a, c) = (&ACTOR_ADAM, &CRITIC_ADAM);
         let io = |f: &'static str| move |e: std::io::Error| format!("{f}: {e}");
         match &self.actor {
             Policy::Burn { opt, .. } => {
@@ -636,50 +653,44 @@ impl Td3Agent {
         }
     }
 
-    /// Loads what [`save_nets`](Self::save_nets) wrote besides the online nets (`actor.bpk` and
-    /// `critic.bpk`, which the caller passes to [`from_parts`](Self::from_parts)): the targets
-    /// and the Adam states. A checkpoint of the other [`Learner`] is refused with the setting
-    /// that reads it.
-    pub fn load_nets_state(&mut self, dir: &Path, nets: &NetsConfig) -> Result<(), String> {
-        let load = |f: &'static str| ModuleRecord::load(dir.join(f)).map_err(record_err(f));
+    /// The agent of checkpoint `dir`: its nets (`nets`, as [`nets`](Self::nets) gave them) and
+    /// the Adam states [`save_optimizers`](Self::save_optimizers) wrote. A checkpoint of the
+    /// other [`Learner`] is refused with the setting that reads it.
+    pub fn restore(
+        cfg: Td3Config,
+        nets: Td3Nets,
+        dir: &Path,
+        device: &Device,
+    ) -> Result<Self, String> {
+        let (a, c) = (&ACTOR_ADAM, &CRITIC_ADAM);
+        let mut agent = Self::from_parts(cfg, nets.actor, nets.critic, device);
         let reload = |opt: &mut ModuleOptimizer, f: &str| reload_optimizer(opt, dir, f);
-        let (a, c) = (&ACTOR_FILES, &CRITIC_FILES);
-        let actor_target = nets
-            .actor
-            .init(&self.plain)
-            .try_load_record(load(a.target)?)
-            .map_err(record_err(a.target))?;
-        match &mut self.actor {
+        match &mut agent.actor {
             Policy::Burn { target, opt, .. } => {
                 a.check(dir, false)?;
-                *target = actor_target;
+                *target = nets.actor_target;
                 reload(opt, a.burn_optim)?;
             }
             Policy::Fused(f) => {
                 a.check(dir, true)?;
-                f.set_target(&actor_target)?;
+                f.set_target(&nets.actor_target)?;
                 f.load_adam(&dir.join(a.fused_adam))?;
             }
         }
-        let critic_target = nets
-            .critic
-            .init(&self.plain)
-            .try_load_record(load(c.target)?)
-            .map_err(record_err(c.target))?;
-        match &mut self.critic {
+        match &mut agent.critic {
             Critic::Burn { target, opt, .. } => {
                 c.check(dir, false)?;
-                *target = critic_target;
+                *target = nets.critic_target;
                 reload(opt, c.burn_optim)?;
             }
             Critic::Fused(f) => {
                 c.check(dir, true)?;
-                f.set_target(&critic_target)?;
+                f.set_target(&nets.critic_target)?;
                 f.load_adam(&dir.join(c.fused_adam))?;
             }
         }
-        self.refresh_eval();
-        Ok(())
+        agent.refresh_eval();
+        Ok(agent)
     }
 }
 
@@ -739,6 +750,7 @@ pub fn choose_subset(rng: &mut impl Rng, m: usize, k: usize) -> Vec<i64> {
 mod tests {
     use super::*;
     use crate::rng::{stream_rng, Stream};
+    use burn::store::ModuleRecord;
 
     fn agent() -> Td3Agent {
         agent_with(Td3Config::default())
@@ -966,31 +978,39 @@ mod tests {
     fn checkpoints_of_the_other_learner_are_refused_by_name() {
         let dir = std::env::temp_dir().join(format!("dgn-td3-learner-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let mut nets = NetsConfig::cpu(4, 2);
-        nets.actor.hidden = 16;
-        nets.critic.hidden = 16;
-        let burn = agent_with(Td3Config { learner: Learner::Burn, ..Default::default() });
-        burn.save_nets(&dir).unwrap();
-        let mut fused = agent();
-        let err = fused.load_nets_state(&dir, &nets).unwrap_err();
+        let dev = Device::flex().autodiff();
+        let burn_cfg = Td3Config { learner: Learner::Burn, ..Default::default() };
+        let save = |ag: &Td3Agent| {
+            ag.nets().save_file(dir.join("nets.bpk")).unwrap();
+            ag.save_optimizers(&dir).unwrap();
+        };
+        let mut nets_cfg = NetsConfig::cpu(4, 2);
+        nets_cfg.actor.hidden = 16;
+        nets_cfg.critic.hidden = 16;
+        let load = |cfg: Td3Config| {
+            let record = ModuleRecord::load(dir.join("nets.bpk")).unwrap();
+            let nets = Td3Nets::template(&nets_cfg, &dev).try_load_record(record).unwrap();
+            Td3Agent::restore(cfg, nets, &dir, &dev)
+        };
+        save(&agent_with(burn_cfg.clone()));
+        let err = load(Td3Config::default()).err().unwrap();
         assert!(
             err.contains("actor_adam.bin is missing")
                 && err.contains("learner = \"burn\" under [td3]"),
             "{err}"
         );
-        let mut back = agent_with(Td3Config { learner: Learner::Burn, ..Default::default() });
-        back.load_nets_state(&dir, &nets).unwrap();
+        load(burn_cfg.clone()).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         std::fs::create_dir_all(&dir).unwrap();
-        fused.save_nets(&dir).unwrap();
-        let err = back.load_nets_state(&dir, &nets).unwrap_err();
+        let fused = agent();
+        save(&fused);
+        let err = load(burn_cfg).err().unwrap();
         assert!(
             err.contains("actor_optim.bpk is missing")
                 && err.contains("learner = \"fused\" under [td3]"),
             "{err}"
         );
-        let mut again = agent();
-        again.load_nets_state(&dir, &nets).unwrap();
+        let again = load(Td3Config::default()).unwrap();
         let values = |ag: &Td3Agent| {
             let obs = matrix(&batch(8).obs, 8, 4, &Device::flex());
             let x = Tensor::cat(vec![obs.clone(), Tensor::zeros([8, 2], &Device::flex())], 1);

@@ -373,6 +373,29 @@ fn ibrl_takes_a_finished_bc_run() {
     }
 }
 
+/// A run directory from before checkpoint format 2 (no `format` in `state.json`) is refused
+/// with its version instead of being misread.
+#[test]
+fn checkpoints_of_another_format_are_refused_by_version() {
+    let dir = out_dir("format");
+    train(&config("rlpd", 300), &factory, &demos(8), &dir, false, &mut Silent).unwrap();
+    let latest = read(&dir.join("checkpoints/LATEST"));
+    let state = dir.join("checkpoints").join(latest.trim()).join("state.json");
+    let json: serde_json::Value = serde_json::from_str(&read(&state)).unwrap();
+    assert_eq!(json["format"], 2);
+    let mut old = json.clone();
+    old.as_object_mut().unwrap().remove("format");
+    std::fs::write(&state, old.to_string()).unwrap();
+    let err =
+        train(&config("rlpd", 200), &factory, &demos(8), &dir, true, &mut Silent).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("checkpoint format version 1") && msg.contains("reads version 2"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn demos_without_a_reward_are_rejected_by_name() {
     let mut d = demos(2);

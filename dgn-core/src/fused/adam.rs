@@ -80,6 +80,15 @@ impl TrainedParams {
         adam_polyak_step(self.hyper, lr, &mut self.online, &self.grad, &mut self.adam, None);
     }
 
+    /// `target ← (1−τ) target + τ online` alone (IQL moves its targets after all three steps).
+    pub fn polyak(&mut self, tau: f64) {
+        let (keep, take) = ((1.0 - tau) as f32, tau as f32);
+        self.target
+            .par_chunks_mut(CHUNK)
+            .zip(self.online.par_chunks(CHUNK))
+            .for_each(|(t, o)| polyak_chunk(t, o, keep, take));
+    }
+
     /// Writes the Adam state (the parameters go to burn records).
     pub fn save_adam(&self, path: &Path) -> std::io::Result<()> {
         self.adam.save(path)

@@ -305,6 +305,28 @@ impl FusedCritic {
         CriticStep { loss: loss / b as f64, q_mean }
     }
 
+    /// One Adam step (the target stays) on any loss of the online values: `loss_grad` maps
+    /// `Q` (`[members, B]` of `x`) to `(L, ∂L/∂Q)`. IQL's expectile V and its TD Q use it.
+    pub fn step_with(
+        &mut self,
+        x: &[f32],
+        b: usize,
+        lr: f64,
+        loss_grad: impl FnOnce(&[f32]) -> (f64, Vec<f32>),
+    ) -> f64 {
+        let (loss, dq) = loss_grad(self.forward_online(x, b));
+        let mut grad = std::mem::take(&mut self.p.grad);
+        self.backward(x, b, &dq, Want { grad: Some(&mut grad), input_from: None });
+        self.p.grad = grad;
+        self.p.step_untargeted(lr);
+        loss
+    }
+
+    /// `target ← (1−τ) target + τ online`, without an Adam step.
+    pub fn polyak(&mut self, tau: f64) {
+        self.p.polyak(tau);
+    }
+
     /// The last [`loss_and_grad`](Self::loss_and_grad)'s gradient, in the parameter layout
     /// (see [`param_ranges`](Self::param_ranges)).
     pub fn grad(&self) -> &[f32] {
