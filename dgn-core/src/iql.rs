@@ -1045,9 +1045,21 @@ mod tests {
     #[ignore]
     fn update_time() {
         crate::tune_allocator(); // as `train` runs
+                                 // Interleaved sittings of both learners, so their ratio is from one machine state.
+        for round in 0..2 {
+            for learner in [Learner::Fused, Learner::Burn] {
+                let (total, [v, a, q, p]) = time_updates(learner);
+                println!(
+                    "round {round} {learner:?}: IQL update (h 256, B 256, obs 57, act 7) {total:.1} ms = V {v:.1} + actor {a:.1} + Q {q:.1} + Polyak {p:.1}"
+                );
+            }
+        }
+    }
+
+    fn time_updates(learner: Learner) -> (f64, [f64; 4]) {
         let dev = Device::flex().autodiff();
-        let mut ag =
-            with_burn_rng(&dev, 1, || IqlAgent::new(IqlConfig::default(), 57, 7, 256, &dev));
+        let cfg = IqlConfig { learner, ..Default::default() };
+        let mut ag = with_burn_rng(&dev, 1, || IqlAgent::new(cfg, 57, 7, 256, &dev));
         let mut r = rng(0);
         let mut v = |k: usize| (0..k).map(|_| r.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
         let n = 256;
@@ -1081,13 +1093,6 @@ mod tests {
             tp += t.elapsed().as_secs_f64();
         }
         let ms = |s: f64| 1e3 * s / reps as f64;
-        println!(
-            "IQL update (h 256, B 256, obs 57, act 7): {:.1} ms = V {:.1} + actor {:.1} + Q {:.1} + Polyak {:.1}",
-            ms(t0.elapsed().as_secs_f64()),
-            ms(tv),
-            ms(ta),
-            ms(tq),
-            ms(tp)
-        );
+        (ms(t0.elapsed().as_secs_f64()), [ms(tv), ms(ta), ms(tq), ms(tp)])
     }
 }

@@ -373,6 +373,24 @@ fn ibrl_takes_a_finished_bc_run() {
     }
 }
 
+/// Fig. 4's DGN on IBRL's architecture (`actor_dropout = 0.5`): the actor trains on burn with
+/// dropout masks from the run's streams, so the same seed still gives the same run, and the run
+/// differs from dropout 0.
+#[test]
+fn dgn_with_actor_dropout_is_deterministic() {
+    let (a, b, c) = (out_dir("drop-a"), out_dir("drop-b"), out_dir("drop-c"));
+    let cfg = TrainConfig { actor_dropout: 0.5, ..config("dgn", 200) };
+    train(&cfg, &factory, &demos(8), &a, false, &mut Silent).unwrap();
+    train(&cfg, &factory, &demos(8), &b, false, &mut Silent).unwrap();
+    train(&config("dgn", 200), &factory, &demos(8), &c, false, &mut Silent).unwrap();
+    assert_eq!(read(&a.join("eval.csv")), read(&b.join("eval.csv")));
+    assert_eq!(train_rows(&a), train_rows(&b));
+    assert_ne!(train_rows(&a), train_rows(&c));
+    for d in [a, b, c] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
 /// A run directory from before checkpoint format 2 (no `format` in `state.json`) is refused
 /// with its version instead of being misread.
 #[test]
