@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::fused::actor::FusedActor;
 use crate::fused::adam::AdamHyper;
 use crate::fused::Params;
-use crate::nets::{dropout_masks, Actor};
+use crate::nets::{dropout_mask_values, dropout_masks, Actor};
 use crate::td3::Learner;
 use crate::tensors::{host, matrix, scalar};
 use crate::trajectory::Trajectory;
@@ -117,7 +117,8 @@ impl DemoPairs {
     }
 }
 
-/// The BC policy under training: the fused learner when it has no dropout, else burn.
+/// The BC policy under training, on the fused learner or burn (dropout masks from `rng` on
+/// both).
 #[allow(clippy::large_enum_variant)] // one per run
 pub enum BcLearner {
     Fused(Box<FusedActor>),
@@ -153,7 +154,12 @@ impl BcLearner {
     ) -> f64 {
         match self {
             BcLearner::Fused(f) => {
-                let mu = f.forward(Params::Online, obs, rows);
+                let p = f.dropout();
+                let masks = (p > 0.0).then(|| {
+                    let (w, l) = (f.dims_hidden(), f.hidden_layers());
+                    dropout_mask_values(rng, p, rows, w, l)
+                });
+                let mu = f.forward_masked(Params::Online, obs, rows, masks.as_deref());
                 let (loss, d_mu) = mse_grad(&mu, actions, rows);
                 f.step_untargeted(obs, &d_mu, cfg.lr, Some(cfg.grad_clip));
                 loss
@@ -256,7 +262,7 @@ mod tests {
             .collect()
     }
 
-    fn learner(learner: Learner, dropout: f64) -> (BcLearner, BcConfig) {
+    fn learner_with(learner: Learner, dropout: f64) -> (BcLearner, BcConfig) {
         let cfg = BcConfig { lr: 3e-3, dropout, ..Default::default() };
         let dev = Device::flex().autodiff();
         // burn initialises parameters lazily, at first use: build the learner under the lock.
@@ -272,8 +278,8 @@ mod tests {
     fn bc_fits_the_demos_on_both_learners() {
         let pairs = DemoPairs::new(&demos());
         assert_eq!(pairs.len(), 100);
-        let (mut fused, cfg) = learner(Learner::Fused, 0.0);
-        let (mut burn, _) = learner(Learner::Burn, 0.0);
+        let (mut fused, cfg) = learner_with(Learner::Fused, 0.0);
+        let (mut burn, _) = learner_with(Learner::Burn, 0.0);
         assert!(matches!(fused, BcLearner::Fused(_)) && matches!(burn, BcLearner::Burn { .. }));
         let (mut o, mut a) = (Vec::new(), Vec::new());
         let (mut first, mut last) = (0.0, 0.0);
@@ -296,15 +302,15 @@ mod tests {
         assert!(af.iter().zip(&ab).all(|(f, b)| (f - b).abs() < 1e-3));
     }
 
-    /// A dropout policy trains on burn, with masks from the given stream (reproducible).
+    /// A dropout policy trains on either learner with masks from the given stream: the same
+    /// run twice gives the same losses, and the two learners agree step for step.
     #[test]
-    fn dropout_bc_is_on_burn_and_reproducible() {
+    fn dropout_bc_is_reproducible_on_both_learners() {
         let pairs = DemoPairs::new(&demos());
-        let run = || {
-            let (mut l, cfg) = learner(Learner::Fused, 0.5);
-            assert!(matches!(l, BcLearner::Burn { .. }));
+        let run = |learner| {
+            let (mut l, cfg) = learner_with(learner, 0.5);
             let (mut o, mut a) = (Vec::new(), Vec::new());
-            (0..5)
+            (0..20)
                 .map(|k| {
                     let mut rng = stream_rng(2, Stream::Update, k);
                     pairs.sample(&mut rng, 32, &mut o, &mut a);
@@ -312,7 +318,11 @@ mod tests {
                 })
                 .collect::<Vec<_>>()
         };
-        assert_eq!(run(), run());
+        let (f, b) = (run(Learner::Fused), run(Learner::Burn));
+        assert_eq!(f, run(Learner::Fused));
+        for (k, (x, y)) in f.iter().zip(&b).enumerate() {
+            assert!((x - y).abs() <= 1e-3 * y.max(1e-3), "step {k}: {x} vs {y}");
+        }
     }
 
     /// The global norm over all parameters is clipped, as torch's `clip_grad_norm_`: a loss

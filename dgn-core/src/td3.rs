@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::fused::actor::FusedActor;
 use crate::fused::adam::AdamHyper;
 use crate::fused::{FusedCritic, Params};
-use crate::nets::{dropout_masks, Actor, CriticEnsemble, NetsConfig};
+use crate::nets::{dropout_mask_values, dropout_masks, Actor, CriticEnsemble, NetsConfig};
 use crate::replay::{Batch, EpisodeReplay};
 use crate::rng::fill_normal;
 use crate::tensors::{host, matrix, scalar};
@@ -39,8 +39,8 @@ pub const ACTION_LIMIT: f64 = 1.0 - 1e-6;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Learner {
-    /// Hand-written forward/backward, Adam and Polyak on flat buffers ([`crate::fused`]). An
-    /// actor with dropout (IBRL's) stays on burn.
+    /// Hand-written forward/backward, Adam and Polyak on flat buffers ([`crate::fused`]);
+    /// dropout (IBRL's actor) with explicit masks from the run's streams.
     #[default]
     Fused,
     /// burn's autodiff and burn-optim's Adam on the modules: the reference.
@@ -268,7 +268,7 @@ impl Td3Agent {
             Critic::Burn { target: critic.valid(), online: critic, opt: adam.init() }
         };
         let actor_eval = actor.valid();
-        // An actor the fused learner does not cover (dropout) stays on burn.
+        // An actor the fused learner does not cover stays on burn.
         let actor = match fused.then(|| FusedActor::from_modules(&actor, &actor, hyper)) {
             Some(Ok(f)) => Policy::Fused(Box::new(f)),
             _ => Policy::Burn { target: actor.valid(), online: actor, opt: adam.init() },
@@ -391,7 +391,16 @@ impl Td3Agent {
                     host(target.forward(x))
                 }
             }
-            Policy::Fused(f) => f.forward(Params::Target, obs, n),
+            Policy::Fused(f) => {
+                let p = f.dropout();
+                if p > 0.0 && self.cfg.target_actor_dropout {
+                    let (w, l) = (self.actor_eval.hidden_width(), self.actor_eval.hidden.len());
+                    let masks = dropout_mask_values(rng, p, n, w, l);
+                    f.forward_masked(Params::Target, obs, n, Some(&masks))
+                } else {
+                    f.forward(Params::Target, obs, n)
+                }
+            }
         }
     }
 
@@ -490,7 +499,18 @@ impl Td3Agent {
                     obs.extend_from_slice(t.obs);
                 }
                 let rows = n + bc.map_or(0, |t| t.rows);
-                let mu = f.forward(Params::Online, &obs, rows);
+                // The RL batch's masks, then the BC batch's: the burn path's draws.
+                let p = f.dropout();
+                let (w, l) = (self.actor_eval.hidden_width(), self.actor_eval.hidden.len());
+                let masks = (p > 0.0).then(|| {
+                    let mut m = dropout_mask_values(rng, p, n, w, l);
+                    if let Some(t) = &bc {
+                        let extra = dropout_mask_values(rng, p, t.rows, w, l);
+                        m.iter_mut().zip(extra).for_each(|(a, e)| a.extend(e));
+                    }
+                    m
+                });
+                let mu = f.forward_masked(Params::Online, &obs, rows, masks.as_deref());
                 let split = n * self.action_dim;
                 let a: Vec<f32> = mu[..split].iter().zip(&noise).map(|(m, z)| m + z).collect();
                 let (mut loss, mut da) = critic_grad(&mut self.critic, &a);
@@ -563,7 +583,8 @@ impl Td3Agent {
 
     /// One behaviour-cloning step of the actor alone, `mean_B ‖clamp(μ(s)) − a‖²`
     /// (`q_agent.py:509-529, 643-657`), leaving the target actor where it is: RFT's pretraining.
-    /// Returns the loss.
+    /// Returns the loss. Without dropout (RFT's actor has none; the fused learner would skip
+    /// it, burn's would draw from the device RNG).
     pub fn pretrain_actor_step(&mut self, obs: &[f32], actions: &[f32], rows: usize) -> f64 {
         let lr = self.cfg.actor_lr;
         let loss = match &mut self.actor {
@@ -853,38 +874,77 @@ mod tests {
     }
 
     /// With actor dropout (IBRL's 0.5) the target actor keeps dropout in the bootstrap, with
-    /// masks drawn right after the smoothing noise; `target_actor_dropout = false` turns it off.
+    /// masks drawn right after the smoothing noise, on both learners; `target_actor_dropout =
+    /// false` turns it off.
     #[test]
     fn target_actor_keeps_dropout_in_the_bootstrap() {
+        for learner in [Learner::Fused, Learner::Burn] {
+            let dev = Device::flex().autodiff();
+            let mut nets = NetsConfig::cpu(4, 2);
+            nets.actor.hidden = 16;
+            nets.critic.hidden = 16;
+            nets.actor.dropout = 0.5;
+            let mk = |on| {
+                let cfg = Td3Config { target_actor_dropout: on, learner, ..Default::default() };
+                crate::rng::with_burn_rng(&dev, 9, || Td3Agent::new(cfg, &nets, &dev))
+            };
+            let (mut on, mut off) = (mk(true), mk(false));
+            let fused = matches!(on.actor, Policy::Fused(_));
+            assert_eq!(fused, learner == Learner::Fused, "a dropout actor trains on either");
+            let (n, b) = (32, batch(32));
+            let plain = Device::flex();
+            let y_on = on.td_target(&b, &mut stream_rng(1, Stream::Update, 0));
+            let y_off = off.td_target(&b, &mut stream_rng(1, Stream::Update, 0));
+            let mut r = stream_rng(1, Stream::Update, 0);
+            let noise = on.smoothing_noise(&mut r, n);
+            let masks = dropout_masks(&mut r, 0.5, n, 16, 3, &plain);
+            let subset = choose_subset(&mut r, 5, 2);
+            let next = matrix(&b.next_obs, n, 4, &plain);
+            let mu = on.actor_target().forward_with_masks(next.clone(), &masks);
+            let a = (mu + matrix(&noise, n, 2, &plain)).clamp(-ACTION_LIMIT, ACTION_LIMIT);
+            let q = host(on.critic_target().forward(next, a));
+            for i in 0..n {
+                let q_pair = q[subset[0] as usize * n + i].min(q[subset[1] as usize * n + i]);
+                let want = b.rewards[i] + b.bootstrap[i] * q_pair;
+                assert!(
+                    (y_on[i] - want).abs() < 1e-5,
+                    "{learner:?} row {i}: {} vs {want}",
+                    y_on[i]
+                );
+            }
+            assert_ne!(y_on, y_off);
+        }
+    }
+
+    /// IBRL's dropout actor trains alike on both learners: identical masks from the same
+    /// stream, 100 critic steps with an actor step after every fifth, losses within 2e-4.
+    #[test]
+    fn fused_and_burn_dropout_actors_agree() {
+        const TOL: f64 = 2e-4;
         let dev = Device::flex().autodiff();
         let mut nets = NetsConfig::cpu(4, 2);
         nets.actor.hidden = 16;
         nets.critic.hidden = 16;
         nets.actor.dropout = 0.5;
-        let mk = |on| {
-            let cfg = Td3Config { target_actor_dropout: on, ..Default::default() };
+        let mk = |learner| {
+            let cfg = Td3Config { learner, ..Default::default() };
             crate::rng::with_burn_rng(&dev, 9, || Td3Agent::new(cfg, &nets, &dev))
         };
-        let (mut on, mut off) = (mk(true), mk(false));
-        assert!(matches!(on.actor, Policy::Burn { .. }), "a dropout actor trains on burn");
-        let (n, b) = (32, batch(32));
-        let plain = Device::flex();
-        let y_on = on.td_target(&b, &mut stream_rng(1, Stream::Update, 0));
-        let y_off = off.td_target(&b, &mut stream_rng(1, Stream::Update, 0));
-        let mut r = stream_rng(1, Stream::Update, 0);
-        let noise = on.smoothing_noise(&mut r, n);
-        let masks = dropout_masks(&mut r, 0.5, n, 16, 3, &plain);
-        let subset = choose_subset(&mut r, 5, 2);
-        let next = matrix(&b.next_obs, n, 4, &plain);
-        let mu = on.actor_target().forward_with_masks(next.clone(), &masks);
-        let a = (mu + matrix(&noise, n, 2, &plain)).clamp(-ACTION_LIMIT, ACTION_LIMIT);
-        let q = host(on.critic_target().forward(next, a));
-        for i in 0..n {
-            let want = b.rewards[i]
-                + b.bootstrap[i] * q[subset[0] as usize * n + i].min(q[subset[1] as usize * n + i]);
-            assert!((y_on[i] - want).abs() < 1e-5, "row {i}: {} vs {want}", y_on[i]);
+        let (mut fused, mut burn) = (mk(Learner::Fused), mk(Learner::Burn));
+        let batches: Vec<Batch> = (0..4).map(|k| batch_k(64, k)).collect();
+        let (mut rf, mut rb) = (stream_rng(3, Stream::Update, 0), stream_rng(3, Stream::Update, 0));
+        let mut worst = 0f64;
+        for i in 0..100 {
+            let b = &batches[i % 4];
+            let (lf, _) = fused.update_critic(b, &mut rf);
+            let (lb, _) = burn.update_critic(b, &mut rb);
+            worst = worst.max((lf - lb).abs() / lb.abs());
+            if i % 5 == 4 {
+                let (af, ab) = (fused.update_actor(b, &mut rf), burn.update_actor(b, &mut rb));
+                worst = worst.max((af - ab).abs() / ab.abs().max(1e-3));
+            }
         }
-        assert_ne!(y_on, y_off);
+        assert!(worst <= TOL, "worst relative difference {worst:.2e}");
     }
 
     #[test]

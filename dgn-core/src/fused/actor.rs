@@ -1,12 +1,13 @@
 //! The TD3 actor's learner on flat buffers: a hand-written forward and backward of
-//! [`Actor`](crate::nets::Actor) (`[Linear → ReLU]×L → Linear → tanh`, dropout 0 as RLPD and DGN
-//! run it) with Adam and the Polyak target in one pass. burn keeps the module: the agent rebuilds
-//! its rollout copy from these buffers after each step.
+//! [`Actor`](crate::nets::Actor) (`[Linear → Dropout → ReLU]×L → Linear → tanh`; dropout 0 as
+//! RLPD and DGN run it, or IBRL's 0.5 with masks the caller draws) with Adam and the Polyak
+//! target in one pass. burn keeps the module: the agent rebuilds its rollout copy from these
+//! buffers after each step.
 //!
 //! ```text
-//! forward   a_l = relu(a_{l−1} W_l + b_l)        μ = tanh(a_L W_head + b_head)
-//! backward  ∂u = ∂μ (1 − μ²)                      ∂W_head = a_Lᵀ ∂u    ∂b_head = Σ_B ∂u
-//!           ∂z_l = ∂a_l·[a_l > 0]                 ∂W_l = a_{l−1}ᵀ ∂z_l  ∂b_l = Σ_B ∂z_l
+//! forward   a_l = relu((a_{l−1} W_l + b_l) ⊙ m_l)   μ = tanh(a_L W_head + b_head)   (m_l = 1: no dropout)
+//! backward  ∂u = ∂μ (1 − μ²)                       ∂W_head = a_Lᵀ ∂u    ∂b_head = Σ_B ∂u
+//!           ∂z_l = ∂a_l·[a_l > 0]·m_l               ∂W_l = a_{l−1}ᵀ ∂z_l  ∂b_l = Σ_B ∂z_l
 //!           ∂a_{l−1} = ∂z_l W_lᵀ
 //! ```
 //!
@@ -44,10 +45,15 @@ pub struct FusedActor {
     /// Per-block bias-gradient partial sums.
     part: Vec<f32>,
     batch: usize,
+    /// The hidden layers' dropout probability (IBRL's 0.5); its masks come from the caller.
+    dropout: f64,
+    /// The dropout masks of the last online forward, per hidden layer (`[B, h]`; empty: none).
+    masks: Vec<Vec<f32>>,
 }
 
 impl FusedActor {
-    /// Copies `online` and `target` (same structure); Adam starts fresh. Dropout must be off.
+    /// Copies `online` and `target` (same structure); Adam starts fresh. With dropout, the
+    /// training forward takes explicit masks ([`forward_masked`](Self::forward_masked)).
     pub fn from_modules(online: &Actor, target: &Actor, hyper: AdamHyper) -> Result<Self, String> {
         let dims = dims_of(online)?;
         if dims_of(target)? != dims {
@@ -67,6 +73,8 @@ impl FusedActor {
             acts: Vec::new(),
             part: Vec::new(),
             batch: 0,
+            dropout: online.dropout.prob,
+            masks: Vec::new(),
             dims,
             offsets,
             len,
@@ -106,7 +114,8 @@ impl FusedActor {
         Ok(())
     }
 
-    /// The online or target parameters as a burn module on `device` (dropout 0).
+    /// The online or target parameters as a burn module on `device` (with this dropout
+    /// probability, which burn applies only on an autodiff device).
     pub fn to_module(&self, which: Params, device: &Device) -> Actor {
         let theta = self.p.get(which);
         let linear = |l: usize| {
@@ -123,15 +132,46 @@ impl FusedActor {
         let n = self.offsets.len();
         Actor {
             hidden: (0..n - 1).map(linear).collect(),
-            dropout: DropoutConfig::new(0.0).init(),
+            dropout: DropoutConfig::new(self.dropout).init(),
             head: linear(n - 1),
         }
     }
 
-    /// `μ(obs)` of the chosen parameters, `[B, action]`; an online forward keeps its activations
-    /// for [`step`](Self::step).
+    /// The hidden layers' dropout probability.
+    pub fn dropout(&self) -> f64 {
+        self.dropout
+    }
+
+    /// The hidden width (of the first hidden layer; all are equal in [`Actor`]).
+    pub fn dims_hidden(&self) -> usize {
+        self.dims[1]
+    }
+
+    /// Number of hidden layers.
+    pub fn hidden_layers(&self) -> usize {
+        self.dims.len() - 2
+    }
+
+    /// `μ(obs)` of the chosen parameters without dropout, `[B, action]`; an online forward keeps
+    /// its activations for [`step`](Self::step).
     pub fn forward(&mut self, which: Params, obs: &[f32], b: usize) -> Vec<f32> {
+        self.forward_masked(which, obs, b, None)
+    }
+
+    /// [`forward`](Self::forward) with dropout masks (`masks[l]` is `[B, h]`, entries 0 or
+    /// `1/(1−p)`, [`crate::nets::dropout_mask_values`]): `a_l = relu((a_{l−1} W_l + b_l) ⊙ m_l)`,
+    /// as [`Actor::forward_with_masks`](crate::nets::Actor::forward_with_masks).
+    pub fn forward_masked(
+        &mut self,
+        which: Params,
+        obs: &[f32],
+        b: usize,
+        masks: Option<&[Vec<f32>]>,
+    ) -> Vec<f32> {
         let d = &self.dims;
+        if let Some(m) = masks {
+            assert_eq!(m.len(), d.len() - 2, "one dropout mask per hidden layer");
+        }
         assert_eq!(obs.len(), b * d[0], "actor input is [batch, obs_dim]");
         let theta = self.p.get(which);
         let n = self.offsets.len();
@@ -169,12 +209,23 @@ impl FusedActor {
                     );
                 }
                 let bv = &theta[bias..bias + o];
-                for row in rows.chunks_exact_mut(o) {
-                    for (v, b) in row.iter_mut().zip(bv) {
-                        *v = if last { (*v + b).tanh() } else { (*v + b).max(0.0) };
+                let mask = masks.filter(|_| !last).map(|mk| &mk[l][r0 * o..(r0 + m) * o]);
+                for (j, row) in rows.chunks_exact_mut(o).enumerate() {
+                    let mrow = mask.map(|m| &m[j * o..(j + 1) * o]);
+                    for (k, (v, b)) in row.iter_mut().zip(bv).enumerate() {
+                        *v = if last {
+                            (*v + b).tanh()
+                        } else if let Some(m) = mrow {
+                            ((*v + b) * m[k]).max(0.0)
+                        } else {
+                            (*v + b).max(0.0)
+                        };
                     }
                 }
             });
+        }
+        if which == Params::Online {
+            self.masks = masks.map(|m| m.to_vec()).unwrap_or_default();
         }
         self.acts[n - 1].clone()
     }
@@ -222,6 +273,7 @@ impl FusedActor {
         let mut dz: Vec<f32> =
             d_mu.iter().zip(&self.acts[n - 1]).map(|(g, mu)| g * (1.0 - mu * mu)).collect();
         let theta = &self.p.online;
+        let masks = &self.masks;
         let grad = SharedMut(self.p.grad.as_mut_ptr());
         let part = SharedMut(self.part.as_mut_ptr());
         let mut col = width;
@@ -277,8 +329,14 @@ impl FusedActor {
                             o,
                         );
                     }
-                    for (r, a) in rows.chunks_exact_mut(i).zip(below[r0 * i..].chunks_exact(i)) {
+                    let pairs = rows.chunks_exact_mut(i).zip(below[r0 * i..].chunks_exact(i));
+                    for (j, (r, a)) in pairs.enumerate() {
                         relu_mask_row(r, a);
+                        // ∂z = ∂a ⊙ [a > 0] ⊙ m: a dropped unit is already 0 there.
+                        if let Some(mk) = masks.get(l - 1) {
+                            let mrow = &mk[(r0 + j) * i..(r0 + j + 1) * i];
+                            r.iter_mut().zip(mrow).for_each(|(v, m)| *v *= m);
+                        }
                     }
                 });
                 dz = next;
@@ -302,9 +360,6 @@ impl FusedActor {
 }
 
 fn dims_of(a: &Actor) -> Result<Vec<usize>, String> {
-    if a.dropout.prob != 0.0 {
-        return Err(format!("the fused actor has no dropout (actor dropout {})", a.dropout.prob));
-    }
     let mut dims = vec![a.hidden.first().ok_or("actor without hidden layers")?.weight.dims()[0]];
     for layer in a.hidden.iter().chain(std::iter::once(&a.head)) {
         let [i, o] = layer.weight.dims();
@@ -361,17 +416,63 @@ mod tests {
         }
     }
 
-    /// The module round trip is exact, and dropout is refused.
+    /// With dropout masks, the forward and every gradient equal burn autodiff's through
+    /// `Actor::forward_with_masks` on the same masks (batch 150 and hidden 140 leave partial
+    /// row and column blocks).
     #[test]
-    fn module_round_trip_and_dropout_refused() {
+    fn masked_forward_and_gradients_match_burn() {
+        let ad = Device::flex().autodiff();
+        let actor = crate::rng::with_burn_rng(&ad, 4, || {
+            ActorConfig::new(9, 4).with_hidden(140).with_dropout(0.5).init(&ad)
+        });
         let plain = Device::flex();
-        let actor = ActorConfig::new(5, 2).with_hidden(8).init(&plain);
+        let (b, obs_dim) = (150, 9);
+        let mut rng = crate::rng::stream_rng(2, crate::rng::Stream::Update, 0);
+        let mut z = vec![0f32; b * (obs_dim + 4)];
+        crate::rng::fill_normal(&mut rng, &mut z);
+        let (obs, c) = z.split_at(b * obs_dim);
+        let masks = crate::nets::dropout_mask_values(&mut rng, 0.5, b, 140, 3);
+        let mt: Vec<Tensor<2>> =
+            masks.iter().map(|m| crate::tensors::matrix(m, b, 140, &ad)).collect();
+        let x = crate::tensors::matrix(obs, b, obs_dim, &ad);
+        let mu = actor.forward_with_masks(x, &mt);
+        let want_mu = host(mu.clone().detach());
+        let grads = (mu * crate::tensors::matrix(c, b, 4, &ad)).sum().backward();
+        let mut f =
+            FusedActor::from_modules(&actor, &actor, AdamHyper::with_epsilon(1e-8)).unwrap();
+        assert_eq!(f.dropout(), 0.5);
+        let got_mu = f.forward_masked(Params::Online, obs, b, Some(&masks));
+        for (g, w) in got_mu.iter().zip(&want_mu) {
+            assert!((g - w).abs() <= 1e-6, "{g} vs {w}");
+        }
+        assert_ne!(got_mu, f.forward(Params::Target, obs, b), "the masks change μ");
+        f.forward_masked(Params::Online, obs, b, Some(&masks));
+        f.step(obs, c, 0.0, 0.0);
+        let layers = actor.hidden.iter().chain(std::iter::once(&actor.head));
+        for (l, (layer, &(w, bias))) in layers.zip(&f.offsets).enumerate() {
+            let gw = host(layer.weight.grad(&grads).unwrap());
+            let gb = host(layer.bias.as_ref().unwrap().grad(&grads).unwrap());
+            for (name, want, got) in [
+                ("weight", &gw, &f.grad()[w..w + gw.len()]),
+                ("bias", &gb, &f.grad()[bias..bias + gb.len()]),
+            ] {
+                let scale = want.iter().fold(0f32, |m, v| m.max(v.abs()));
+                let diff = want.iter().zip(got).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
+                assert!(scale > 0.0 && diff <= 2e-6 * scale, "layer {l} {name}: {diff} vs {scale}");
+            }
+        }
+        let _ = plain;
+    }
+
+    /// The module round trip is exact and keeps the dropout probability.
+    #[test]
+    fn module_round_trip_keeps_dropout() {
+        let plain = Device::flex();
+        let actor = ActorConfig::new(5, 2).with_hidden(8).with_dropout(0.5).init(&plain);
         let f = FusedActor::from_modules(&actor, &actor, AdamHyper::with_epsilon(1e-8)).unwrap();
         let back = f.to_module(Params::Online, &plain);
+        assert_eq!(back.dropout_prob(), 0.5);
         let again = FusedActor::from_modules(&back, &back, AdamHyper::with_epsilon(1e-8)).unwrap();
         assert_eq!(again.p.online, f.p.online);
-        let dropped = ActorConfig::new(5, 2).with_hidden(8).with_dropout(0.5).init(&plain);
-        let err = FusedActor::from_modules(&dropped, &dropped, AdamHyper::with_epsilon(1e-8));
-        assert!(err.unwrap_err().contains("dropout"));
     }
 }

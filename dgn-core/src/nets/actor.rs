@@ -115,8 +115,26 @@ impl Actor {
     }
 }
 
-/// Inverted-dropout masks for `layers` hidden layers of `[rows, width]`: each entry `1/(1−p)`
-/// with probability `1 − p`, else 0 (`torch.nn.Dropout` in training mode), from `rng`.
+/// Inverted-dropout masks for `layers` hidden layers of `[rows, width]`, row-major on the host:
+/// each entry `1/(1−p)` with probability `1 − p`, else 0 (`torch.nn.Dropout` in training
+/// mode), from `rng`, layer by layer.
+pub fn dropout_mask_values(
+    rng: &mut impl rand::Rng,
+    p: f64,
+    rows: usize,
+    width: usize,
+    layers: usize,
+) -> Vec<Vec<f32>> {
+    use rand::RngExt;
+    let keep = (1.0 / (1.0 - p)) as f32;
+    (0..layers)
+        .map(|_| {
+            (0..rows * width).map(|_| if rng.random::<f64>() < p { 0.0 } else { keep }).collect()
+        })
+        .collect()
+}
+
+/// [`dropout_mask_values`] as tensors on `device`.
 pub fn dropout_masks(
     rng: &mut impl rand::Rng,
     p: f64,
@@ -125,15 +143,9 @@ pub fn dropout_masks(
     layers: usize,
     device: &Device,
 ) -> Vec<Tensor<2>> {
-    use rand::RngExt;
-    let keep = (1.0 / (1.0 - p)) as f32;
-    (0..layers)
-        .map(|_| {
-            let m: Vec<f32> = (0..rows * width)
-                .map(|_| if rng.random::<f64>() < p { 0.0 } else { keep })
-                .collect();
-            crate::tensors::matrix(&m, rows, width, device)
-        })
+    dropout_mask_values(rng, p, rows, width, layers)
+        .iter()
+        .map(|m| crate::tensors::matrix(m, rows, width, device))
         .collect()
 }
 

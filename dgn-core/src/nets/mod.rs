@@ -19,7 +19,7 @@ mod cov;
 mod critic;
 mod gaussian_actor;
 
-pub use actor::{dropout_masks, Actor, ActorConfig, BcPolicy, BcPolicyConfig};
+pub use actor::{dropout_mask_values, dropout_masks, Actor, ActorConfig, BcPolicy, BcPolicyConfig};
 pub use cov::{CovMlp, CovMlpConfig, GlobalCov, GlobalCovConfig, NoiseCovariance};
 pub use critic::{CriticEnsemble, CriticEnsembleConfig, EnsembleLinear, EnsembleLinearConfig};
 pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
