@@ -33,11 +33,15 @@ pub struct IbrlConfig {
     /// A finished `dgn train --algo bc` run directory to take the BC policy from; empty trains
     /// it first, inside this run's `bc/`, with the `[bc]` settings.
     pub bc_run: String,
+    /// Also evaluate the greedy choice each round into `eval_greedy.csv` (the official
+    /// `score/greedy_score`, `train_rl.py:506-510`); off by default, as it doubles the
+    /// evaluation cost.
+    pub greedy_eval: bool,
 }
 
 impl Default for IbrlConfig {
     fn default() -> Self {
-        Self { beta: 10.0, greedy: false, bc_run: String::new() }
+        Self { beta: 10.0, greedy: false, bc_run: String::new(), greedy_eval: false }
     }
 }
 

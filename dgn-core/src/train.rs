@@ -230,6 +230,8 @@ struct Run<'a, F: EnvFactory> {
     batches: Batches,
     train_csv: CsvLog,
     eval_csv: CsvLog,
+    /// IBRL's greedy evaluations, when `ibrl.greedy_eval` is on.
+    greedy_csv: Option<CsvLog>,
     evals: Vec<EvalRow>,
     started: Instant,
     wall_before: f64,
@@ -291,6 +293,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             batches: Batches::default(),
             train_csv: CsvLog::closed(),
             eval_csv: CsvLog::closed(),
+            greedy_csv: None,
             evals: Vec::new(),
             started: Instant::now(),
             wall_before: 0.0,
@@ -318,6 +321,10 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         }
         run.train_csv = CsvLog::open(&out.join("train.csv"), TRAIN_CSV_HEADER, c.train_rows)?;
         run.eval_csv = CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, c.eval_rows)?;
+        if cfg.algo == Algo::Ibrl && cfg.ibrl.greedy_eval {
+            let path = out.join("eval_greedy.csv");
+            run.greedy_csv = Some(CsvLog::open(&path, EVAL_CSV_HEADER, c.eval_rows)?);
+        }
         run.evals = run.eval_csv.rows.clone();
         run.wall_before = c.wall_s;
         run.last_ckpt = c.step;
@@ -408,6 +415,15 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let round = self.c.step / every;
         let row =
             eval_round(self.cfg, self.factory, &mut self.eval_envs, &policy, round, self.c.step)?;
+        if let (Some(log), EvalPolicy::Ibrl { choice, .. }) = (&mut self.greedy_csv, &policy) {
+            let mut greedy = policy.clone();
+            if let EvalPolicy::Ibrl { choice: c, .. } = &mut greedy {
+                *c = IbrlChoice { greedy: true, ..choice.clone() };
+            }
+            let (envs, step) = (&mut self.eval_envs, self.c.step);
+            let g = eval_round(self.cfg, self.factory, envs, &greedy, round, step)?;
+            log.append(&eval_csv(&g))?;
+        }
         self.eval_csv.append(&eval_csv(&row))?;
         self.c.eval_rows += 1;
         observer.eval(&row);

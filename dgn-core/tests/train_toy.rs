@@ -355,6 +355,28 @@ fn bc_runs_evaluate_each_epoch_and_keep_best_and_last() {
     }
 }
 
+/// `ibrl.greedy_eval` writes the greedy choice's evaluations beside the soft ones, one row per
+/// round, and a stopped run resumes with both files exact.
+#[test]
+fn ibrl_greedy_evaluations_are_logged_and_resume() {
+    let (full, cut) = (out_dir("greedy-full"), out_dir("greedy-cut"));
+    let mut cfg = config("ibrl", 300);
+    cfg.ibrl.greedy_eval = true;
+    train(&cfg, &factory, &demos(8), &full, false, &mut Silent).unwrap();
+    let greedy = read(&full.join("eval_greedy.csv"));
+    let steps: Vec<&str> = greedy.lines().map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(steps, ["step", "0", "100", "200", "300"]);
+    // Stop at 200 steps, then resume to 300: the same two files.
+    let short = TrainConfig { steps: 200, ..cfg.clone() };
+    train(&short, &factory, &demos(8), &cut, false, &mut Silent).unwrap();
+    train(&cfg, &factory, &demos(8), &cut, true, &mut Silent).unwrap();
+    assert_eq!(read(&cut.join("eval_greedy.csv")), greedy);
+    assert_eq!(read(&cut.join("eval.csv")), read(&full.join("eval.csv")));
+    for d in [full, cut] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
 /// An IBRL run can take its BC policy from a finished BC run; one that is not finished is
 /// refused by name.
 #[test]
