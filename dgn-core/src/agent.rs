@@ -60,12 +60,9 @@ impl Agent {
     }
 
     pub fn action_dim(&self) -> usize {
-        match self.td3() {
-            Some(a) => a.actor_eval().dims().1,
-            None => match self {
-                Agent::Iql(q) => q.policy().dims().1,
-                _ => unreachable!(),
-            },
+        match self {
+            Agent::Iql(q) => q.policy().dims().1,
+            a => a.td3().expect("TD3").actor_eval().dims().1,
         }
     }
 

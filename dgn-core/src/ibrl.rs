@@ -19,7 +19,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::nets::Actor;
 use crate::td3::choose_subset;
-use crate::tensors::{host, matrix};
 
 /// IBRL's settings (`q_agent.py:43`, `train_rl.py`; the BC policy's own training is
 /// [`crate::bc::BcConfig`]).
@@ -61,8 +60,7 @@ impl IbrlChoice {
 
     /// `π_BC(s)` for `n` host states.
     pub fn bc_actions(&self, obs: &[f32], n: usize, device: &Device) -> Vec<f32> {
-        let d = obs.len() / n.max(1);
-        host(self.bc.forward(matrix(obs, n, d, device)))
+        crate::bc::act(&self.bc, obs, n, device)
     }
 
     /// `P(BC) = softmax(β·[q_RL, q_BC])₂ = 1 / (1 + exp(β (q_RL − q_BC)))`.

@@ -35,8 +35,8 @@ use crate::fused::{FusedCritic, Params};
 use crate::nets::{CriticEnsemble, CriticEnsembleConfig, GaussianActor, GaussianActorConfig};
 use crate::replay::Batch;
 use crate::rng::fill_normal;
-use crate::td3::{choose_subset, reload_optimizer, Learner, ACTION_LIMIT};
-use crate::tensors::{host, matrix, scalar};
+use crate::td3::{choose_subset, reload_optimizer, AdamFiles, Learner, ACTION_LIMIT};
+use crate::tensors::{concat_rows, host, matrix, min_rows, scalar};
 
 /// Every IQL hyper-parameter, with the official values (`QAgentConfig`,
 /// `iql_agent.py:501-512`; `train_iql.py:20-60`; the README's run command).
@@ -130,11 +130,6 @@ pub fn awr_weights(q: &[f32], v: &[f32], beta: f64, clip: f64) -> Vec<f32> {
     q.iter().zip(v).map(|(q, v)| ((q - v) * beta).exp().min(clip)).collect()
 }
 
-/// `min` over the rows of a row-major `[rows, n]` host matrix: `n` values.
-fn min_rows(x: &[f32], n: usize) -> Vec<f32> {
-    (0..n).map(|i| x.iter().skip(i).step_by(n).fold(f32::INFINITY, |a, &q| a.min(q))).collect()
-}
-
 /// Actions of `actor` for the row-major states `obs` (one or more rows): with `rng`, samples
 /// `μ + σ·z` with `z` from [`fill_normal`] (row-major, one draw per action entry); without, the
 /// mean `μ` (the official eval `dist.mean`, `iql_agent.py:629-631`). Always clamped to
@@ -216,16 +211,10 @@ enum Ensemble {
     Fused(Box<FusedCritic>),
 }
 
-/// Where an ensemble's Adam state lives in a checkpoint, by learner.
-struct EnsembleFiles {
-    burn_optim: &'static str,
-    fused_adam: &'static str,
-}
-
-const Q_FILES: EnsembleFiles =
-    EnsembleFiles { burn_optim: "iql_q_optim.bpk", fused_adam: "iql_q_adam.bin" };
-const V_FILES: EnsembleFiles =
-    EnsembleFiles { burn_optim: "iql_v_optim.bpk", fused_adam: "iql_v_adam.bin" };
+const Q_FILES: AdamFiles =
+    AdamFiles { burn_optim: "iql_q_optim.bpk", fused_adam: "iql_q_adam.bin" };
+const V_FILES: AdamFiles =
+    AdamFiles { burn_optim: "iql_v_optim.bpk", fused_adam: "iql_v_adam.bin" };
 
 /// Every net of an IQL agent: a checkpoint stores them as one record (`nets.bpk`), the Adam
 /// states beside it.
@@ -239,11 +228,9 @@ pub struct IqlNets {
 }
 
 impl Ensemble {
+    /// Around materialised parameters (see [`IqlAgent::new`]), so both learners copy the same
+    /// values.
     fn new(net: CriticEnsemble, learner: Learner, adam_eps: f64) -> Self {
-        // burn initialises parameters lazily, at first use: materialise them in module order
-        // (as `valid()` visits them) before the fused learner reads them in its own order, so
-        // both learners start from the same draws.
-        let _ = net.valid();
         let hyper = AdamHyper::with_epsilon(adam_eps as f32);
         match (learner, FusedCritic::from_modules(&net, &net, hyper)) {
             (Learner::Fused, Ok(f)) => Ensemble::Fused(Box::new(f)),
@@ -329,7 +316,7 @@ impl Ensemble {
         }
     }
 
-    fn save_optimizer(&self, dir: &Path, files: &EnsembleFiles) -> Result<(), String> {
+    fn save_optimizer(&self, dir: &Path, files: &AdamFiles) -> Result<(), String> {
         match self {
             Ensemble::Burn { opt, .. } => {
                 opt.save(dir.join(files.burn_optim)).map_err(record_err(files.burn_optim))
@@ -346,22 +333,11 @@ impl Ensemble {
     fn restore(
         online: CriticEnsemble,
         target: CriticEnsemble,
-        files: &EnsembleFiles,
+        files: &AdamFiles,
         (learner, adam_eps): (Learner, f64),
         dir: &Path,
     ) -> Result<Self, String> {
-        let fused = learner == Learner::Fused;
-        let (want, other, name) = if fused {
-            (files.fused_adam, files.burn_optim, "burn")
-        } else {
-            (files.burn_optim, files.fused_adam, "fused")
-        };
-        if !dir.join(want).exists() && dir.join(other).exists() {
-            return Err(format!(
-                "{want} is missing: this checkpoint was trained with iql.learner = \"{name}\"; \
-                 to resume it, set learner = \"{name}\" under [iql] in the run's config.toml"
-            ));
-        }
+        files.check(dir, learner == Learner::Fused, "iql")?;
         let mut e = Ensemble::new(online, learner, adam_eps);
         match &mut e {
             Ensemble::Burn { target: t, opt, .. } => {
@@ -650,14 +626,6 @@ impl IqlAgent {
         reload_optimizer(&mut agent.actor_opt, dir, ACTOR_OPTIM_FILE)?;
         Ok(agent)
     }
-}
-
-/// Rows `[a_i, b_i]` of two row-major matrices with `da` and `db` columns.
-fn concat_rows(a: &[f32], da: usize, b: &[f32], db: usize) -> Vec<f32> {
-    a.chunks_exact(da)
-        .zip(b.chunks_exact(db))
-        .flat_map(|(x, y)| x.iter().chain(y).copied())
-        .collect()
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@ use crate::ibrl::IbrlChoice;
 use crate::nets::{Actor, CriticEnsemble, GaussianActor};
 use crate::rng::{stream_rng, Stream};
 use crate::td3::ACTION_LIMIT;
-use crate::tensors::{host, matrix};
+use crate::tensors::{host, matrix, min_rows};
 use crate::trajectory::Trajectory;
 
 /// Evaluation reset seeds are `EVAL_SEED_BASE + round · episodes + i`, the same for every run
@@ -81,7 +81,7 @@ pub fn min_q_module(
         matrix(obs, n, obs.len() / n, device),
         matrix(actions, n, actions.len() / n, device),
     ));
-    (0..n).map(|i| q.iter().skip(i).step_by(n).fold(f32::INFINITY, |a, &v| a.min(v))).collect()
+    min_rows(&q, n)
 }
 
 /// One episode of `policy` from reset seed `seed`: `(return, success, length)`.

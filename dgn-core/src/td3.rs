@@ -29,7 +29,7 @@ use crate::fused::{FusedCritic, Params};
 use crate::nets::{dropout_mask_values, dropout_masks, Actor, CriticEnsemble, NetsConfig};
 use crate::replay::{Batch, EpisodeReplay};
 use crate::rng::fill_normal;
-use crate::tensors::{host, matrix, scalar};
+use crate::tensors::{concat_rows, host, matrix, min_rows, scalar};
 
 /// Executed actions stay strictly inside `(−1, 1)` (`ibrl_utils.py:107-110`).
 pub const ACTION_LIMIT: f64 = 1.0 - 1e-6;
@@ -181,10 +181,10 @@ impl Td3Nets {
     }
 }
 
-/// Where a net's Adam state lives in a checkpoint, by learner.
-struct AdamFiles {
-    burn_optim: &'static str,
-    fused_adam: &'static str,
+/// Where a net's Adam state lives in a checkpoint, by learner (TD3's nets and IQL's ensembles).
+pub(crate) struct AdamFiles {
+    pub burn_optim: &'static str,
+    pub fused_adam: &'static str,
 }
 
 const CRITIC_ADAM: AdamFiles =
@@ -193,8 +193,9 @@ const ACTOR_ADAM: AdamFiles =
     AdamFiles { burn_optim: "actor_optim.bpk", fused_adam: "actor_adam.bin" };
 
 impl AdamFiles {
-    /// Refuses a checkpoint written by the other learner, naming the setting that reads it.
-    fn check(&self, dir: &Path, fused: bool) -> Result<(), String> {
+    /// Refuses a checkpoint written by the other learner, naming the setting (`learner` under
+    /// `[section]`) that reads it.
+    pub(crate) fn check(&self, dir: &Path, fused: bool, section: &str) -> Result<(), String> {
         let (want, other, name) = if fused {
             (self.fused_adam, self.burn_optim, "burn")
         } else {
@@ -202,9 +203,9 @@ impl AdamFiles {
         };
         if !dir.join(want).exists() && dir.join(other).exists() {
             return Err(format!(
-                "{want} is missing: this checkpoint was trained with td3.learner = \"{name}\" \
-                 (its Adam state is {other}); to resume it, set learner = \"{name}\" under \
-                 [td3] in the run's config.toml"
+                "{want} is missing: this checkpoint was trained with {section}.learner = \
+                 \"{name}\" (its Adam state is {other}); to resume it, set learner = \"{name}\" \
+                 under [{section}] in the run's config.toml"
             ));
         }
         Ok(())
@@ -434,7 +435,7 @@ impl Td3Agent {
                 f.q_values(which, &members, &x, n)
             }
         }; // [K, n]
-        (0..n).map(|i| q.iter().skip(i).step_by(n).fold(f32::INFINITY, |a, &q| a.min(q))).collect()
+        min_rows(&q, n)
     }
 
     /// One critic step on `b`; returns `(loss, mean Q)`.
@@ -688,24 +689,24 @@ impl Td3Agent {
         let reload = |opt: &mut ModuleOptimizer, f: &str| reload_optimizer(opt, dir, f);
         match &mut agent.actor {
             Policy::Burn { target, opt, .. } => {
-                a.check(dir, false)?;
+                a.check(dir, false, "td3")?;
                 *target = nets.actor_target;
                 reload(opt, a.burn_optim)?;
             }
             Policy::Fused(f) => {
-                a.check(dir, true)?;
+                a.check(dir, true, "td3")?;
                 f.set_target(&nets.actor_target)?;
                 f.load_adam(&dir.join(a.fused_adam))?;
             }
         }
         match &mut agent.critic {
             Critic::Burn { target, opt, .. } => {
-                c.check(dir, false)?;
+                c.check(dir, false, "td3")?;
                 *target = nets.critic_target;
                 reload(opt, c.burn_optim)?;
             }
             Critic::Fused(f) => {
-                c.check(dir, true)?;
+                c.check(dir, true, "td3")?;
                 f.set_target(&nets.critic_target)?;
                 f.load_adam(&dir.join(c.fused_adam))?;
             }
@@ -735,14 +736,6 @@ pub fn bc_mse_grad(mu: &[f32], actions: &[f32], rows: usize) -> (f64, Vec<f32>) 
         })
         .collect();
     (loss / rows as f64, grad)
-}
-
-/// Rows `[a_i, b_i]` of two row-major matrices with `da` and `db` columns.
-fn concat_rows(a: &[f32], da: usize, b: &[f32], db: usize) -> Vec<f32> {
-    a.chunks_exact(da)
-        .zip(b.chunks_exact(db))
-        .flat_map(|(x, y)| x.iter().chain(y).copied())
-        .collect()
 }
 
 impl Critic {

@@ -377,6 +377,24 @@ mod tests {
     use crate::nets::ActorConfig;
     use burn::tensor::Distribution;
 
+    /// Every weight and bias gradient of the fused step within 2e-6 (of the largest magnitude)
+    /// of burn autodiff's `grads` for the same actor.
+    fn assert_grads_match(actor: &Actor, grads: &burn::tensor::Gradients, f: &FusedActor) {
+        let layers = actor.hidden.iter().chain(std::iter::once(&actor.head));
+        for (l, (layer, &(w, bias))) in layers.zip(&f.offsets).enumerate() {
+            let gw = host(layer.weight.grad(grads).unwrap());
+            let gb = host(layer.bias.as_ref().unwrap().grad(grads).unwrap());
+            for (name, want, got) in [
+                ("weight", &gw, &f.grad()[w..w + gw.len()]),
+                ("bias", &gb, &f.grad()[bias..bias + gb.len()]),
+            ] {
+                let scale = want.iter().fold(0f32, |m, v| m.max(v.abs()));
+                let diff = want.iter().zip(got).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
+                assert!(scale > 0.0 && diff <= 2e-6 * scale, "layer {l} {name}: {diff} vs {scale}");
+            }
+        }
+    }
+
     /// One step's gradient of `L = Σ c·μ(obs)` equals burn autodiff's for every parameter
     /// (batch 150 leaves a partial row block, hidden 140 a partial column block), and the
     /// forward equals burn's.
@@ -401,19 +419,7 @@ mod tests {
             assert!((g - w).abs() <= 1e-6, "{g} vs {w}");
         }
         f.step(&obs, &c, 0.0, 0.0);
-        let layers = actor.hidden.iter().chain(std::iter::once(&actor.head));
-        for (l, (layer, &(w, bias))) in layers.zip(&f.offsets).enumerate() {
-            let gw = host(layer.weight.grad(&grads).unwrap());
-            let gb = host(layer.bias.as_ref().unwrap().grad(&grads).unwrap());
-            for (name, want, got) in [
-                ("weight", &gw, &f.grad()[w..w + gw.len()]),
-                ("bias", &gb, &f.grad()[bias..bias + gb.len()]),
-            ] {
-                let scale = want.iter().fold(0f32, |m, v| m.max(v.abs()));
-                let diff = want.iter().zip(got).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
-                assert!(scale > 0.0 && diff <= 2e-6 * scale, "layer {l} {name}: {diff} vs {scale}");
-            }
-        }
+        assert_grads_match(&actor, &grads, &f);
     }
 
     /// With dropout masks, the forward and every gradient equal burn autodiff's through
@@ -425,7 +431,6 @@ mod tests {
         let actor = crate::rng::with_burn_rng(&ad, 4, || {
             ActorConfig::new(9, 4).with_hidden(140).with_dropout(0.5).init(&ad)
         });
-        let plain = Device::flex();
         let (b, obs_dim) = (150, 9);
         let mut rng = crate::rng::stream_rng(2, crate::rng::Stream::Update, 0);
         let mut z = vec![0f32; b * (obs_dim + 4)];
@@ -448,20 +453,7 @@ mod tests {
         assert_ne!(got_mu, f.forward(Params::Target, obs, b), "the masks change μ");
         f.forward_masked(Params::Online, obs, b, Some(&masks));
         f.step(obs, c, 0.0, 0.0);
-        let layers = actor.hidden.iter().chain(std::iter::once(&actor.head));
-        for (l, (layer, &(w, bias))) in layers.zip(&f.offsets).enumerate() {
-            let gw = host(layer.weight.grad(&grads).unwrap());
-            let gb = host(layer.bias.as_ref().unwrap().grad(&grads).unwrap());
-            for (name, want, got) in [
-                ("weight", &gw, &f.grad()[w..w + gw.len()]),
-                ("bias", &gb, &f.grad()[bias..bias + gb.len()]),
-            ] {
-                let scale = want.iter().fold(0f32, |m, v| m.max(v.abs()));
-                let diff = want.iter().zip(got).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
-                assert!(scale > 0.0 && diff <= 2e-6 * scale, "layer {l} {name}: {diff} vs {scale}");
-            }
-        }
-        let _ = plain;
+        assert_grads_match(&actor, &grads, &f);
     }
 
     /// The module round trip is exact and keeps the dropout probability.
