@@ -9,6 +9,7 @@
 //!    pretrained actor), not counted as steps.
 //! 4. For each env step: evaluate every `eval_every` steps; DGN refits every 1000 steps; act;
 //!    step; store finished episodes; update every `update_every` steps; log; checkpoint.
+//! 5. Write `DONE`: the run reached `steps` (sweeps skip such runs).
 //!
 //! All randomness is counter-based ([`crate::rng`]), so a resumed run needs only the counters.
 //! `algo = "bc"` runs [`behaviour_cloning`] alone.
@@ -167,6 +168,8 @@ pub fn train<F: EnvFactory>(
     if cfg.algo == Algo::Bc {
         return behaviour_cloning(cfg, factory, demos, out, observer).map(|(_, s)| s);
     }
+    // `DONE` marks a finished run for sweeps and `ibrl.bc_run`; a (re)started run is not one.
+    let _ = fs::remove_file(out.join("DONE"));
     // 1.
     let mut run = Run::start(cfg, factory, demos, out, resume, observer)?;
     observer.started(cfg, run.c.step);
@@ -189,6 +192,7 @@ pub fn train<F: EnvFactory>(
             run.checkpoint_if_due(observer)?;
         }
     }
+    fs::write(out.join("DONE"), "").map_err(io_err(out))?;
     Ok(run.summary())
 }
 
