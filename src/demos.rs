@@ -181,7 +181,29 @@ pub fn default_dataset(task: TaskKind, progress: bool) -> Result<PathBuf, String
                 path.display()
             );
         }
-        generate(task, DEFAULT_NUM_DEMOS, DatasetStyle::Ph, 0, &path, progress)?;
+        generate_atomic(task, DEFAULT_NUM_DEMOS, DatasetStyle::Ph, 0, &path, progress)?;
     }
     Ok(path)
+}
+
+/// [`generate`] into a temporary file renamed into place: processes that race to make the same
+/// file (parallel runs on first use) each see either no file or a whole one.
+pub fn generate_atomic(
+    task: TaskKind,
+    n: usize,
+    style: DatasetStyle,
+    seed: u64,
+    out: &Path,
+    progress: bool,
+) -> Result<GenerationStats, String> {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let tmp = out.with_extension(format!("hdf5.tmp{}", std::process::id()));
+    let stats = generate(task, n, style, seed, &tmp, progress);
+    let stats = stats.inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    std::fs::rename(&tmp, out).map_err(|e| format!("{}: {e}", out.display()))?;
+    Ok(stats)
 }

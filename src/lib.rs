@@ -7,4 +7,5 @@ pub mod demos;
 pub mod inspect;
 pub mod replay;
 pub mod rl_env;
+pub mod sweep;
 pub mod train;

@@ -60,6 +60,10 @@ enum Command {
     /// Train DGN or a baseline (RLPD, IBRL, RFT, IQL, BC) on a task; writes config.toml,
     /// eval.csv, train.csv and checkpoints.
     Train(Box<TrainArgs>),
+    /// Run a sweep spec's grid of runs (experiments/*.toml) locally or as a Slurm job array;
+    /// re-running skips finished runs and resumes unfinished ones. `dgn sweep status DIR`
+    /// shows where each run stands.
+    Sweep(Box<SweepArgs>),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -184,6 +188,141 @@ struct TrainArgs {
     quiet: bool,
 }
 
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    cmd: Option<SweepCmd>,
+    /// The sweep spec (see experiments/README.md).
+    #[arg(required = true)]
+    spec: Option<PathBuf>,
+    /// The sweep directory (default sweeps/<spec name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Any config field for every run, after the spec's: --set steps=15000 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Print the runs the spec expands to and exit.
+    #[arg(long)]
+    dry_run: bool,
+    /// Run as child processes here (the default).
+    #[arg(long, conflicts_with = "slurm")]
+    local: bool,
+    /// Runs at once (--local).
+    #[arg(long, default_value_t = 1, conflicts_with = "slurm")]
+    jobs: usize,
+    /// Threads per run (--local; 0: the cores shared out over the jobs).
+    #[arg(long, default_value_t = 0, conflicts_with = "slurm")]
+    threads: usize,
+    /// Submit one sbatch job array, one task per unfinished run.
+    #[arg(long)]
+    slurm: bool,
+    #[arg(long, requires = "slurm")]
+    partition: Option<String>,
+    /// Time limit per task (sbatch --time, e.g. 12:00:00).
+    #[arg(long, requires = "slurm")]
+    time: Option<String>,
+    /// CPUs per task; each run uses that many threads.
+    #[arg(long, requires = "slurm")]
+    cpus_per_task: Option<usize>,
+    #[arg(long, requires = "slurm")]
+    mem: Option<String>,
+    /// At most this many tasks at once (--array=…%N).
+    #[arg(long, requires = "slurm")]
+    throttle: Option<usize>,
+    /// More #SBATCH options, verbatim (repeatable): --sbatch-arg=--account=rl
+    #[arg(long = "sbatch-arg", requires = "slurm", allow_hyphen_values = true)]
+    sbatch_arg: Vec<String>,
+    /// Return after submitting, printing the job id.
+    #[arg(long, requires = "slurm")]
+    no_wait: bool,
+    /// Seconds between squeue polls.
+    #[arg(long, default_value_t = 2.0, requires = "slurm")]
+    poll: f64,
+}
+
+#[derive(Subcommand)]
+enum SweepCmd {
+    /// One line per run of a sweep directory: state, last step, last evaluation.
+    Status {
+        dir: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Start or resume run INDEX of a sweep (what the executors run; INDEX defaults to
+    /// $SLURM_ARRAY_TASK_ID).
+    #[command(hide = true)]
+    RunTask {
+        dir: PathBuf,
+        #[arg(long)]
+        index: Option<usize>,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
+}
+
+fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, String> {
+    sets.iter()
+        .map(|kv| {
+            let (k, v) =
+                kv.split_once('=').ok_or_else(|| format!("--set {kv:?}: expected KEY=VALUE"))?;
+            Ok((k.trim().to_string(), v.trim().to_string()))
+        })
+        .collect()
+}
+
+fn sweep(a: SweepArgs) -> CliResult {
+    use dgn_rs::sweep;
+    match a.cmd {
+        Some(SweepCmd::Status { dir, json }) => {
+            let rows = sweep::status::collect(&dir)?;
+            if json {
+                println!("{}", serde_json::to_string(&rows)?);
+            } else {
+                print!("{}", sweep::status::table(&rows));
+            }
+            return Ok(());
+        }
+        Some(SweepCmd::RunTask { dir, index, threads }) => {
+            let index = match index {
+                Some(i) => i,
+                None => std::env::var("SLURM_ARRAY_TASK_ID")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .ok_or("run-task: no --index and no SLURM_ARRAY_TASK_ID")?,
+            };
+            return Ok(sweep::run_task(&dir, index, threads)?);
+        }
+        None => {}
+    }
+    let spec = a.spec.as_deref().ok_or("a sweep spec is required")?;
+    let extra = parse_sets(&a.set)?;
+    if a.dry_run {
+        print!("{}", sweep::dry_run(spec, a.out.as_deref(), &extra)?);
+        return Ok(());
+    }
+    let exec = if a.slurm {
+        if !(a.poll > 0.0 && a.poll.is_finite()) {
+            return Err(format!("--poll {}: expected a positive number of seconds", a.poll).into());
+        }
+        sweep::Executor::Slurm(sweep::slurm::SlurmOptions {
+            spec: sweep::spec::SlurmSpec {
+                partition: a.partition,
+                time: a.time,
+                cpus_per_task: a.cpus_per_task,
+                mem: a.mem,
+                throttle: a.throttle,
+                extra: a.sbatch_arg,
+            },
+            no_wait: a.no_wait,
+            poll: std::time::Duration::from_secs_f64(a.poll),
+        })
+    } else {
+        sweep::Executor::Local { jobs: a.jobs, threads: a.threads }
+    };
+    Ok(sweep::sweep(spec, a.out.as_deref(), &extra, exec)?)
+}
+
 fn train(a: TrainArgs) -> CliResult {
     use dgn_rs::train::{resolve_config, ConfigRequest};
     let (cfg, out, resume) = if let Some(dir) = &a.resume {
@@ -213,11 +352,7 @@ fn train(a: TrainArgs) -> CliResult {
         put("demos.path", a.demos.as_ref().map(|p| quoted(&p.display().to_string())));
         put("demos.num", a.num_demos.map(|v| v.to_string()));
         put("demos.filter", a.filter.as_deref().map(quoted));
-        for kv in &a.set {
-            let (k, v) =
-                kv.split_once('=').ok_or_else(|| format!("--set {kv:?}: expected KEY=VALUE"))?;
-            overrides.push((k.trim().to_string(), v.trim().to_string()));
-        }
+        overrides.extend(parse_sets(&a.set)?);
         if let Some(p) = &a.demos {
             if !p.is_file() {
                 return Err(format!("--demos {}: no such file", p.display()).into());
@@ -274,6 +409,7 @@ fn main() -> ExitCode {
             dgn_rs::inspect::inspect(&file).map(|s| print!("{s}")).map_err(Into::into)
         }
         Command::Train(args) => train(*args),
+        Command::Sweep(args) => sweep(*args),
         Command::Bench {
             what: Bench::Learner { preset, iters, threads, default_malloc, learner, json },
         } => {

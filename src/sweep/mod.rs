@@ -1,0 +1,417 @@
+//! `dgn sweep`: a spec's grid of runs under one directory, run by child processes or a Slurm
+//! job array, re-runnable (finished runs are skipped, unfinished ones resume).
+//!
+//! A sweep directory holds `manifest.json` (every run's resolved config), `spec.toml` (a copy
+//! of the spec) and one run directory per run (`<task>/<method>[__k=v…]/seed<N>`, each a normal
+//! `dgn train` run directory). Both executors only ever call `dgn sweep run-task DIR --index I`,
+//! which starts or resumes run `I` of the manifest; so the two give identical runs.
+
+pub mod local;
+pub mod slurm;
+pub mod spec;
+pub mod status;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+pub use spec::{PlannedRun, Spec};
+
+/// The manifest's format version; `dgn plot` reads it too.
+pub const MANIFEST_FORMAT: u32 = 1;
+const MANIFEST: &str = "manifest.json";
+/// Written by `run-task` into a run directory: who runs it, or how it ended.
+const STATE: &str = "sweep-state.json";
+
+/// `manifest.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: u32,
+    pub name: String,
+    /// The spec file, as given on the command line.
+    pub spec: String,
+    #[serde(default)]
+    pub description: String,
+    pub runs: Vec<PlannedRun>,
+}
+
+impl Manifest {
+    pub fn load(sweep_dir: &Path) -> Result<Manifest, String> {
+        let path = sweep_dir.join(MANIFEST);
+        if !path.is_file() {
+            return Err(format!(
+                "{}: not a sweep directory (no {MANIFEST}; `dgn sweep SPEC.toml` makes one)",
+                sweep_dir.display()
+            ));
+        }
+        let text = fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let m: Manifest =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        if m.format != MANIFEST_FORMAT {
+            return Err(format!(
+                "{}: manifest format {}; this dgn-rs reads format {MANIFEST_FORMAT}",
+                path.display(),
+                m.format
+            ));
+        }
+        Ok(m)
+    }
+
+    fn save(&self, sweep_dir: &Path) -> Result<(), String> {
+        let text = serde_json::to_string_pretty(self).expect("manifest serialises");
+        write_atomic(&sweep_dir.join(MANIFEST), text.as_bytes())
+    }
+}
+
+/// Expands `spec_path` into `sweep_dir`: checks every existing run directory against its
+/// config, generates the datasets the runs need, and writes the manifest.
+pub fn plan(
+    spec_path: &Path,
+    sweep_dir: &Path,
+    extra: &[(String, String)],
+) -> Result<Manifest, String> {
+    let spec = Spec::load(spec_path)?;
+    fs::create_dir_all(sweep_dir).map_err(|e| format!("{}: {e}", sweep_dir.display()))?;
+    let abs = sweep_dir.canonicalize().map_err(|e| format!("{}: {e}", sweep_dir.display()))?;
+    let runs = spec.expand(&spec::spec_dir(spec_path), &abs, extra)?;
+    for run in &runs {
+        check_existing(sweep_dir, run)?;
+    }
+    let text =
+        fs::read_to_string(spec_path).map_err(|e| format!("{}: {e}", spec_path.display()))?;
+    write_atomic(&sweep_dir.join("spec.toml"), text.as_bytes())?;
+    let manifest = Manifest {
+        format: MANIFEST_FORMAT,
+        name: spec.name.clone(),
+        spec: spec_path.display().to_string(),
+        description: spec.description.clone(),
+        runs,
+    };
+    manifest.save(sweep_dir)?;
+    Ok(manifest)
+}
+
+/// The demo files the runs read, made before any run starts (so parallel runs never race to
+/// generate the same file).
+pub fn prepare_datasets(manifest: &Manifest) -> Result<(), String> {
+    let mut done = std::collections::BTreeSet::new();
+    for run in &manifest.runs {
+        let cfg = spec::run_config(run)?;
+        if cfg.demos.num == 0 {
+            continue;
+        }
+        let task = envs::TaskKind::parse(&run.task).ok_or(format!("unknown task {}", run.task))?;
+        match &run.dataset {
+            Some(d) if done.insert(d.path.clone()) && !Path::new(&d.path).is_file() => {
+                eprintln!("generating {} ({} {} demos, seed {})", d.path, d.n, d.style, d.seed);
+                let style = crate::demos::DatasetStyle::parse(&d.style)?;
+                crate::demos::generate_atomic(task, d.n, style, d.seed, Path::new(&d.path), false)?;
+            }
+            None if cfg.demos.path.is_empty() && done.insert(run.task.clone()) => {
+                crate::demos::default_dataset(task, true)?;
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// An existing run directory must hold this run's config (bar `threads`).
+fn check_existing(sweep_dir: &Path, run: &PlannedRun) -> Result<(), String> {
+    let file = sweep_dir.join(&run.dir).join("config.toml");
+    if !file.is_file() {
+        return Ok(());
+    }
+    let text = fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let have: toml::Table =
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    let want: toml::Table = toml::from_str(&run.config).expect("manifest config is TOML");
+    let diff = config_diff(&have, &want);
+    if diff.is_empty() {
+        return Ok(());
+    }
+    Err(format!(
+        "{} holds a run with another config ({}); this sweep's spec wants {}. Delete that run \
+         directory, or give the sweep another --out",
+        file.display(),
+        diff.iter().map(|(k, a, _)| format!("{k} = {a}")).collect::<Vec<_>>().join(", "),
+        diff.iter().map(|(k, _, b)| format!("{k} = {b}")).collect::<Vec<_>>().join(", "),
+    ))
+}
+
+/// `(key, have, want)` for every leaf that differs, `threads` aside (the executor's choice).
+fn config_diff(have: &toml::Table, want: &toml::Table) -> Vec<(String, String, String)> {
+    let (a, b) = (leaves(have), leaves(want));
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    let missing = || "(absent)".to_string();
+    keys.into_iter()
+        .filter(|k| k.as_str() != "threads" && a.get(*k) != b.get(*k))
+        .map(|k| {
+            let (x, y) = (a.get(k).cloned(), b.get(k).cloned());
+            (k.clone(), x.unwrap_or_else(missing), y.unwrap_or_else(missing))
+        })
+        .collect()
+}
+
+fn leaves(t: &toml::Table) -> std::collections::BTreeMap<String, String> {
+    let mut out = std::collections::BTreeMap::new();
+    for (k, v) in t {
+        match v {
+            toml::Value::Table(sub) => {
+                out.extend(leaves(sub).into_iter().map(|(k2, v2)| (format!("{k}.{k2}"), v2)))
+            }
+            _ => {
+                out.insert(k.clone(), v.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// Where a run stands, from its directory alone.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunState {
+    Pending,
+    /// `run-task` holds it (on this host with a live pid, or on another host).
+    Running {
+        host: String,
+        pid: u32,
+    },
+    /// Started, not finished, nobody on it: the next sweep resumes it.
+    Interrupted,
+    Failed(String),
+    Done,
+}
+
+impl RunState {
+    pub fn name(&self) -> &'static str {
+        match self {
+            RunState::Pending => "pending",
+            RunState::Running { .. } => "running",
+            RunState::Interrupted => "interrupted",
+            RunState::Failed(_) => "failed",
+            RunState::Done => "done",
+        }
+    }
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct StateFile {
+    state: String,
+    host: String,
+    pid: u32,
+    #[serde(default)]
+    error: String,
+}
+
+pub fn run_state(dir: &Path) -> RunState {
+    if dir.join("DONE").is_file() {
+        return RunState::Done;
+    }
+    let recorded: Option<StateFile> =
+        fs::read_to_string(dir.join(STATE)).ok().and_then(|t| serde_json::from_str(&t).ok());
+    match recorded {
+        Some(s) if s.state == "running" => {
+            if s.host == hostname() && !pid_alive(s.pid) {
+                RunState::Interrupted
+            } else {
+                RunState::Running { host: s.host, pid: s.pid }
+            }
+        }
+        Some(s) if s.state == "failed" => RunState::Failed(s.error),
+        _ if dir.join("checkpoints").is_dir() || dir.join("eval.csv").is_file() => {
+            RunState::Interrupted
+        }
+        _ => RunState::Pending,
+    }
+}
+
+/// Starts or resumes run `index` of the sweep in `sweep_dir`, in this process.
+pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), String> {
+    let manifest = Manifest::load(sweep_dir)?;
+    let run = manifest
+        .runs
+        .get(index)
+        .ok_or_else(|| format!("--index {index}: the sweep has runs 0..{}", manifest.runs.len()))?;
+    let dir = sweep_dir.join(&run.dir);
+    match run_state(&dir) {
+        RunState::Done => {
+            eprintln!("{}: done, skipping", run.dir);
+            return Ok(());
+        }
+        RunState::Running { host, pid } if host != hostname() || pid != std::process::id() => {
+            return Err(format!("{}: already running as pid {pid} on {host}", run.dir));
+        }
+        _ => {}
+    }
+    check_existing(sweep_dir, run)?;
+    let mut cfg = spec::run_config(run)?;
+    cfg.threads = threads;
+    fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    write_state(&dir, "running", "")?;
+    eprintln!("{} (run {index} of sweep {}), {threads} thread(s)", run.dir, manifest.name);
+    let mut observer = crate::train::ProgressObserver::new(false);
+    // `resume = true` starts afresh where there is no checkpoint yet.
+    let result = crate::train::run(&cfg, &dir, true, &mut observer);
+    match &result {
+        Ok(_) => write_state(&dir, "done", "")?,
+        Err(e) => write_state(&dir, "failed", e)?,
+    }
+    result.map(|_| ())
+}
+
+fn write_state(dir: &Path, state: &str, error: &str) -> Result<(), String> {
+    let s = StateFile {
+        state: state.into(),
+        host: hostname(),
+        pid: std::process::id(),
+        error: error.into(),
+    };
+    write_atomic(&dir.join(STATE), serde_json::to_string(&s).expect("serialises").as_bytes())
+}
+
+/// Writes through a temporary file and a rename, so readers never see half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+pub fn hostname() -> String {
+    fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|s| s.trim().to_string())
+        .or_else(|_| std::env::var("HOSTNAME"))
+        .unwrap_or_else(|_| "localhost".into())
+}
+
+fn pid_alive(pid: u32) -> bool {
+    PathBuf::from(format!("/proc/{pid}")).exists()
+}
+
+/// The run indices that still need work (not done, not held by a live `run-task`).
+pub fn todo(sweep_dir: &Path, manifest: &Manifest) -> Vec<usize> {
+    (0..manifest.runs.len())
+        .filter(|&i| {
+            !matches!(
+                run_state(&sweep_dir.join(&manifest.runs[i].dir)),
+                RunState::Done | RunState::Running { .. }
+            )
+        })
+        .collect()
+}
+
+/// How a sweep's runs are executed.
+#[derive(Debug, Clone)]
+pub enum Executor {
+    /// Child processes, `jobs` at a time, `threads` each (0: the cores shared out).
+    Local {
+        jobs: usize,
+        threads: usize,
+    },
+    Slurm(slurm::SlurmOptions),
+}
+
+/// `dgn sweep SPEC`: plan, make the datasets, run what is unfinished, print the status.
+pub fn sweep(
+    spec_path: &Path,
+    out: Option<&Path>,
+    extra: &[(String, String)],
+    exec: Executor,
+) -> Result<(), String> {
+    let spec = Spec::load(spec_path)?;
+    let sweep_dir =
+        out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("sweeps").join(&spec.name));
+    let manifest = plan(spec_path, &sweep_dir, extra)?;
+    let todo = todo(&sweep_dir, &manifest);
+    let skipped = manifest.runs.len() - todo.len();
+    eprintln!(
+        "sweep {}: {} runs in {} ({} to run, {skipped} done or running elsewhere)",
+        manifest.name,
+        manifest.runs.len(),
+        sweep_dir.display(),
+        todo.len()
+    );
+    if todo.is_empty() {
+        print!("{}", status::table(&status::collect(&sweep_dir)?));
+        return Ok(());
+    }
+    prepare_datasets(&manifest)?;
+    match exec {
+        Executor::Local { jobs, threads } => {
+            let jobs = jobs.max(1);
+            let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+            let threads = if threads > 0 { threads } else { (cores / jobs).max(1) };
+            let failed = local::run(&sweep_dir, &manifest, &todo, jobs, threads)?;
+            print!("{}", status::table(&status::collect(&sweep_dir)?));
+            if !failed.is_empty() {
+                return Err(format!(
+                    "{} of {} runs failed: {}",
+                    failed.len(),
+                    todo.len(),
+                    failed.join(", ")
+                ));
+            }
+        }
+        Executor::Slurm(mut o) => {
+            o.spec = merge_slurm(&spec.slurm, &o.spec);
+            let job = slurm::submit(&sweep_dir, &manifest.name, &todo, &o)?;
+            if o.no_wait {
+                println!("{job}");
+                return Ok(());
+            }
+            let rows = status::collect(&sweep_dir)?;
+            print!("{}", status::table(&rows));
+            let bad: Vec<&str> = todo
+                .iter()
+                .map(|&i| &rows[i])
+                .filter(|r| r.state != "done")
+                .map(|r| r.dir.as_str())
+                .collect();
+            if !bad.is_empty() {
+                return Err(format!(
+                    "job {job} ended with {} of {} runs unfinished: {} (logs in {}/slurm/)",
+                    bad.len(),
+                    todo.len(),
+                    bad.join(", "),
+                    sweep_dir.display()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The flags' values where given, else the spec's.
+fn merge_slurm(spec: &spec::SlurmSpec, flags: &spec::SlurmSpec) -> spec::SlurmSpec {
+    spec::SlurmSpec {
+        partition: flags.partition.clone().or(spec.partition.clone()),
+        time: flags.time.clone().or(spec.time.clone()),
+        cpus_per_task: flags.cpus_per_task.or(spec.cpus_per_task),
+        mem: flags.mem.clone().or(spec.mem.clone()),
+        throttle: flags.throttle.or(spec.throttle),
+        extra: spec.extra.iter().chain(&flags.extra).cloned().collect(),
+    }
+}
+
+/// `dgn sweep SPEC --dry-run`: the runs a spec expands to, without writing anything.
+pub fn dry_run(
+    spec_path: &Path,
+    out: Option<&Path>,
+    extra: &[(String, String)],
+) -> Result<String, String> {
+    let spec = Spec::load(spec_path)?;
+    let sweep_dir =
+        out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("sweeps").join(&spec.name));
+    let abs = std::env::current_dir().map_err(|e| e.to_string())?.join(&sweep_dir);
+    let runs = spec.expand(&spec::spec_dir(spec_path), &abs, extra)?;
+    let mut s = format!("{} runs into {}\n", runs.len(), sweep_dir.display());
+    for r in &runs {
+        let keys: Vec<String> = r.overrides.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        s += &format!("{}  [{}]  {}\n", r.dir, r.label, keys.join(" "));
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,256 @@
+use std::path::{Path, PathBuf};
+
+use super::spec::Spec;
+use super::*;
+
+fn spec(text: &str) -> Result<Spec, String> {
+    let dir =
+        std::env::temp_dir().join(format!("dgn-spec-{}-{}", std::process::id(), rand_suffix()));
+    fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.toml");
+    fs::write(&path, text).unwrap();
+    Spec::load(&path)
+}
+
+fn rand_suffix() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    N.fetch_add(1, Ordering::Relaxed)
+}
+
+fn expand(s: &Spec) -> Vec<PlannedRun> {
+    s.expand(Path::new("."), Path::new("/sweeps/x"), &[]).unwrap()
+}
+
+const FIG5: &str = r#"
+name = "t"
+tasks = ["lift", "can"]
+methods = ["dgn", "dgn_global", "rlpd"]
+seeds = [1, 2]
+[set]
+steps = 3000
+[grid]
+"demos.num" = [10, 50]
+[method.dgn_global]
+algo = "dgn"
+label = "DGN (global)"
+set = { "dgn.global" = true }
+"#;
+
+#[test]
+fn the_grid_is_the_product_in_a_stable_order() {
+    let runs = expand(&spec(FIG5).unwrap());
+    assert_eq!(runs.len(), 2 * 3 * 2 * 2);
+    assert_eq!(runs[0].dir, "lift/dgn__demos.num=10/seed1");
+    assert_eq!(runs[1].dir, "lift/dgn__demos.num=10/seed2");
+    assert_eq!(runs[2].dir, "lift/dgn__demos.num=50/seed1");
+    assert_eq!(runs[4].dir, "lift/dgn_global__demos.num=10/seed1");
+    assert_eq!(runs[12].task, "can");
+    assert_eq!(runs[0].label, "DGN demos.num=10");
+    assert_eq!(runs[4].label, "DGN (global) demos.num=10");
+    assert_eq!(runs[8].label, "RLPD demos.num=10");
+    let cfg = spec::run_config(&runs[5]).unwrap();
+    assert!(cfg.dgn.global && cfg.steps == 3000 && cfg.demos.num == 10 && cfg.seed == 2);
+    assert!(!spec::run_config(&runs[0]).unwrap().dgn.global);
+    assert_eq!(spec::run_config(&runs[8]).unwrap().algo, dgn_core::Algo::Rlpd);
+    // The base is the shipped cpu config: its values stay where the spec says nothing.
+    assert_eq!(spec::run_config(&runs[12]).unwrap().warmup_episodes, 40);
+}
+
+#[test]
+fn a_method_grid_sweeps_that_method_only_and_labels_follow_a_template() {
+    let s = spec(
+        r#"
+name = "fig7"
+label = "{label} h={cov_hidden}"
+tasks = ["lift"]
+methods = ["dgn", "rlpd"]
+seeds = [3]
+[method.dgn]
+algo = "dgn"
+grid = { cov_hidden = [64, 256] }
+"#,
+    )
+    .unwrap();
+    let runs = expand(&s);
+    let dirs: Vec<&str> = runs.iter().map(|r| r.dir.as_str()).collect();
+    assert_eq!(
+        dirs,
+        ["lift/dgn__cov_hidden=64/seed3", "lift/dgn__cov_hidden=256/seed3", "lift/rlpd/seed3"]
+    );
+    assert_eq!(runs[1].label, "DGN h=256");
+    assert_eq!(runs[2].label, "RLPD");
+    assert_eq!(spec::run_config(&runs[1]).unwrap().cov_hidden, 256);
+}
+
+#[test]
+fn command_line_sets_come_after_the_spec_and_the_seed_last() {
+    let s = spec(FIG5).unwrap();
+    let extra =
+        vec![("steps".to_string(), "500".to_string()), ("seed".to_string(), "99".to_string())];
+    let runs = s.expand(Path::new("."), Path::new("/x"), &extra).unwrap();
+    let cfg = spec::run_config(&runs[1]).unwrap();
+    assert_eq!((cfg.steps, cfg.seed), (500, 2));
+}
+
+#[test]
+fn bad_specs_are_clear_errors() {
+    let cases: &[(&str, &str)] = &[
+        ("name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\nsteps = 5\n", "unknown field `steps`"),
+        ("name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = []\n", "`seeds` is empty: the grid has no runs"),
+        ("name = \"t\"\ntasks = []\nmethods = [\"dgn\"]\nseeds = [1]\n", "`tasks` is empty"),
+        (
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[grid]\n\"demos.num\" = []\n",
+            "[grid]: `demos.num` is empty: the grid has no runs",
+        ),
+        (
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[grid]\n\"demos.num\" = 5\n",
+            "`demos.num` must be an array",
+        ),
+        ("name = \"t\"\ntasks = [\"lfit\"]\nmethods = [\"dgn\"]\nseeds = [1]\n", "unknown task \"lfit\""),
+        (
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"sacfd\"]\nseeds = [1]\n",
+            "method \"sacfd\" is not an algorithm (rlpd, dgn, ibrl, rft, iql, bc) and the spec has no [method.sacfd] table",
+        ),
+        (
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"x\"]\nseeds = [1]\n[method.x]\nalgo = \"calql\"\n",
+            "[method.x] algo = \"calql\": this dgn-rs has no such method",
+        ),
+        (
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[method.y]\nalgo = \"dgn\"\n",
+            "[method.y] is not listed in `methods`",
+        ),
+        (
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[method.dgn]\nalgo = \"dgn\"\ncolour = 1\n",
+            "unknown field `colour`",
+        ),
+        ("name = \"a b\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n", "`name` = \"a b\""),
+    ];
+    for (text, want) in cases {
+        let err = spec(text).unwrap_err();
+        assert!(err.contains(want), "{want:?} not in {err:?}");
+        assert!(err.contains("s.toml"), "{err}");
+    }
+}
+
+#[test]
+fn a_bad_override_or_config_file_names_the_run() {
+    let s = spec(
+        "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[set]\nsteps = -3\n",
+    )
+    .unwrap();
+    let err = s.expand(Path::new("."), Path::new("/x"), &[]).unwrap_err();
+    assert!(err.starts_with("run lift/dgn seed 1: "), "{err}");
+    let s = spec(
+        "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"u\"]\nseeds = [1]\n[method.u]\nalgo = \"ibrl\"\nconfig = \"no/{task}_u.toml\"\n",
+    )
+    .unwrap();
+    let err = s.expand(Path::new("/spec"), Path::new("/x"), &[]).unwrap_err();
+    assert!(err.contains("config = /spec/no/lift_u.toml: no such file"), "{err}");
+}
+
+#[test]
+fn a_method_config_file_is_the_base_with_task_substituted() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let s = spec(
+        "name = \"t\"\ntasks = [\"can\"]\nmethods = [\"u\"]\nseeds = [1]\n[method.u]\nalgo = \"ibrl\"\nconfig = \"configs/variants/{task}_ibrl_underfit_cpu.toml\"\n",
+    )
+    .unwrap();
+    let runs = s.expand(&root, Path::new("/x"), &[]).unwrap();
+    let cfg = spec::run_config(&runs[0]).unwrap();
+    assert_eq!((cfg.task.as_str(), cfg.bc.epochs), ("can", 2));
+}
+
+#[test]
+fn datasets_live_in_the_sweep_directory() {
+    let s = spec(
+        "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"m\"]\nseeds = [1]\n[method.m]\nalgo = \"dgn\"\ndemos = \"mh\"\npanel = \"{task} (mh worse)\"\nset = { \"demos.filter\" = \"worse\" }\n[datasets.mh]\nstyle = \"mh\"\nn = 30\n",
+    )
+    .unwrap();
+    let runs = expand(&s);
+    let d = runs[0].dataset.as_ref().unwrap();
+    assert_eq!((d.path.as_str(), d.style.as_str(), d.n), ("/sweeps/x/data/lift_mh.hdf5", "mh", 30));
+    let cfg = spec::run_config(&runs[0]).unwrap();
+    assert_eq!(
+        (cfg.demos.path.as_str(), cfg.demos.filter.as_str()),
+        ("/sweeps/x/data/lift_mh.hdf5", "worse")
+    );
+    assert_eq!(runs[0].panel, "lift (mh worse)");
+    let bad = "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"m\"]\nseeds = [1]\n[method.m]\nalgo = \"dgn\"\ndemos = \"nope\"\n";
+    assert!(spec(bad).unwrap_err().contains("demos = \"nope\": no [datasets.nope] table"));
+}
+
+#[test]
+fn config_diff_names_keys_and_ignores_threads() {
+    let a: toml::Table = toml::from_str("threads = 1\nsteps = 5\n[dgn]\nglobal = false\n").unwrap();
+    let b: toml::Table =
+        toml::from_str("threads = 2\nsteps = 5\n[dgn]\nglobal = true\nextra = 1\n").unwrap();
+    assert_eq!(
+        config_diff(&a, &b),
+        [
+            ("dgn.extra".to_string(), "(absent)".to_string(), "1".to_string()),
+            ("dgn.global".to_string(), "false".to_string(), "true".to_string())
+        ]
+    );
+}
+
+#[test]
+fn array_ranges_compress_runs_of_indices() {
+    assert_eq!(slurm::array_ranges(&[0, 1, 2, 3]), "0-3");
+    assert_eq!(slurm::array_ranges(&[0, 2, 3, 7]), "0,2-3,7");
+    assert_eq!(slurm::array_ranges(&[5]), "5");
+}
+
+#[test]
+fn the_job_script_runs_each_task_resumably() {
+    let o = slurm::SlurmOptions {
+        spec: spec::SlurmSpec {
+            partition: Some("gpu".into()),
+            time: Some("1:00:00".into()),
+            cpus_per_task: Some(4),
+            throttle: Some(2),
+            extra: vec!["--account=rl".into()],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let s = slurm::script(Path::new("/bin/dgn"), Path::new("/s w"), "fig5", &[0, 1, 3], &o);
+    for line in [
+        "#SBATCH --array=0-1,3%2",
+        "#SBATCH --cpus-per-task=4",
+        "#SBATCH --partition=gpu",
+        "#SBATCH --time=1:00:00",
+        "#SBATCH --requeue",
+        "#SBATCH --account=rl",
+        "#SBATCH --output=/s w/slurm/%A_%a.out",
+        "exec '/bin/dgn' sweep run-task '/s w' --index \"$SLURM_ARRAY_TASK_ID\" --threads \"${SLURM_CPUS_PER_TASK:-4}\"",
+    ] {
+        assert!(s.lines().any(|l| l == line), "{line:?} not in\n{s}");
+    }
+}
+
+#[test]
+fn run_state_reads_the_run_directory() {
+    let dir = std::env::temp_dir().join(format!("dgn-state-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    assert_eq!(run_state(&dir), RunState::Pending);
+    fs::write(dir.join("eval.csv"), "step\n").unwrap();
+    assert_eq!(run_state(&dir), RunState::Interrupted);
+    write_state(&dir, "running", "").unwrap();
+    assert_eq!(run_state(&dir), RunState::Running { host: hostname(), pid: std::process::id() });
+    // A dead pid on this host: interrupted, so the next sweep resumes it.
+    let dead = StateFile {
+        state: "running".into(),
+        host: hostname(),
+        pid: u32::MAX - 1,
+        error: String::new(),
+    };
+    fs::write(dir.join(STATE), serde_json::to_string(&dead).unwrap()).unwrap();
+    assert_eq!(run_state(&dir), RunState::Interrupted);
+    write_state(&dir, "failed", "boom").unwrap();
+    assert_eq!(run_state(&dir), RunState::Failed("boom".into()));
+    fs::write(dir.join("DONE"), "").unwrap();
+    assert_eq!(run_state(&dir), RunState::Done);
+    fs::remove_dir_all(&dir).unwrap();
+}

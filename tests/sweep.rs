@@ -1,0 +1,204 @@
+//! `dgn sweep` end to end on Lift: a tiny grid run locally (skipped when finished, resumed
+//! when not, refused over a run with another config) and as a real Slurm job array, whose
+//! runs must equal the local ones.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn dgn(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dgn")).args(args).output().expect("dgn runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// 2 methods × 2 seeds of 200 Lift steps, evaluated at 0, 100 and 200.
+const TINY: &str = r#"
+name = "tiny"
+tasks = ["lift"]
+methods = ["dgn", "rlpd"]
+seeds = [1, 2]
+[set]
+steps = 200
+eval_every = 100
+eval_episodes = 2
+warmup_episodes = 1
+checkpoint_every = 100
+"#;
+
+const RUNS: [&str; 4] = ["lift/dgn/seed1", "lift/dgn/seed2", "lift/rlpd/seed1", "lift/rlpd/seed2"];
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dgn-sweep-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A run's logs with the wall-clock column (train.csv's last) dropped.
+fn logs(run: &Path) -> (String, String) {
+    let eval = fs::read_to_string(run.join("eval.csv")).unwrap();
+    let train = fs::read_to_string(run.join("train.csv")).unwrap();
+    let train = train.lines().map(|l| l.rsplit_once(',').unwrap().0).collect::<Vec<_>>().join("\n");
+    (eval, train)
+}
+
+fn local_sweep(dir: &Path) -> PathBuf {
+    let out = dir.join("local");
+    let (code, stdout, err) =
+        dgn(&["sweep", s(&dir.join("tiny.toml")), "--local", "--jobs", "2", "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("sweep tiny: 4 runs") && err.contains("(4 to run, 0 done"), "{err}");
+    assert!(stdout.contains("4 runs: 4 done"), "{stdout}");
+    for r in RUNS {
+        let run = out.join(r);
+        assert!(run.join("DONE").is_file(), "{r}: {err}");
+        let (eval, _) = logs(&run);
+        let steps: Vec<&str> = eval.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+        assert_eq!(steps, ["0", "100", "200"], "{r}");
+    }
+    out
+}
+
+#[test]
+fn a_local_sweep_runs_skips_finished_runs_resumes_and_refuses_other_configs() {
+    let dir = scratch("local");
+    let out = local_sweep(&dir);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let dirs: Vec<&str> =
+        manifest["runs"].as_array().unwrap().iter().map(|r| r["dir"].as_str().unwrap()).collect();
+    assert_eq!(dirs, RUNS);
+    assert_eq!(manifest["runs"][2]["label"], "RLPD");
+
+    // Everything finished: nothing runs again.
+    let spec = dir.join("tiny.toml");
+    let (code, stdout, err) = dgn(&["sweep", s(&spec), "--local", "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("(0 to run, 4 done"), "{err}");
+    assert!(stdout.contains("lift/rlpd/seed2") && stdout.contains("done"), "{stdout}");
+
+    // An unfinished run resumes from its checkpoint, to the same logs.
+    let run0 = out.join(RUNS[0]);
+    let before = logs(&run0);
+    fs::remove_file(run0.join("DONE")).unwrap();
+    let (code, _, err) = dgn(&["sweep", s(&spec), "--local", "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("(1 to run, 3 done"), "{err}");
+    assert!(fs::read_to_string(run0.join("sweep.log")).unwrap().contains("resuming at step"));
+    assert_eq!(logs(&run0), before);
+
+    // `status` reads the run directories.
+    let (code, table, err) = dgn(&["sweep", "status", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(table.contains("200/200") && table.contains("4 runs: 4 done"), "{table}");
+
+    // A run directory holding another config is refused, by name and key.
+    let cfg = out.join(RUNS[1]).join("config.toml");
+    let text = fs::read_to_string(&cfg).unwrap().replace("steps = 200", "steps = 300");
+    fs::write(&cfg, text).unwrap();
+    let (code, _, err) = dgn(&["sweep", s(&spec), "--local", "--out", s(&out)]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("lift/dgn/seed2/config.toml holds a run with another config (steps = 300)"),
+        "{err}"
+    );
+    assert!(err.contains("wants steps = 200"), "{err}");
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_sweep_inputs_are_clear_errors() {
+    let dir = scratch("bad");
+    let (code, _, err) = dgn(&["sweep", s(&dir)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("is a directory, expected a sweep spec"), "{err}");
+    let (code, _, err) = dgn(&["sweep", "status", s(&dir)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not a sweep directory (no manifest.json"), "{err}");
+    let bad = dir.join("bad.toml");
+    fs::write(&bad, TINY.replace("seeds = [1, 2]", "seeds = [1, 2]\nseed = 3")).unwrap();
+    let (code, _, err) = dgn(&["sweep", s(&bad)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("bad.toml") && err.contains("unknown field `seed`"), "{err}");
+    let (code, out, err) =
+        dgn(&["sweep", s(&dir.join("tiny.toml")), "--dry-run", "--set", "steps=50"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("4 runs into sweeps/tiny"), "{out}");
+    assert!(out.contains("lift/rlpd/seed2  [RLPD]  checkpoint_every=100 eval_episodes=2"), "{out}");
+    assert!(out.contains("steps=50 seed=2"), "{out}");
+    let (code, _, err) = dgn(&["sweep", s(&dir.join("tiny.toml")), "--set", "steps"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--set \"steps\": expected KEY=VALUE"), "{err}");
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Whether a Slurm cluster answers; CI starts one (`scripts/slurm-local start`) and sets
+/// `DGN_REQUIRE_SLURM=1`, so there a missing cluster fails instead of skipping.
+fn slurm_up() -> bool {
+    let up = Command::new("sinfo").args(["-h", "-o", "%T"]).output().is_ok_and(|o| {
+        o.status.success()
+            && String::from_utf8_lossy(&o.stdout)
+                .lines()
+                .any(|l| ["idle", "mixed", "allocated", "completing"].contains(&l.trim()))
+    });
+    if !up {
+        assert!(
+            std::env::var("DGN_REQUIRE_SLURM").as_deref() != Ok("1"),
+            "DGN_REQUIRE_SLURM=1 but no Slurm cluster answers `sinfo` (start one: scripts/slurm-local start)"
+        );
+        eprintln!("SKIPPED slurm_sweep_equals_local: no Slurm cluster answers `sinfo` (scripts/slurm-local start makes one)");
+    }
+    up
+}
+
+#[test]
+fn a_slurm_sweep_equals_the_local_one() {
+    if !slurm_up() {
+        return;
+    }
+    let dir = scratch("slurm");
+    let local = local_sweep(&dir);
+    let out = dir.join("slurm");
+    let spec = dir.join("tiny.toml");
+    let (code, stdout, err) = dgn(&[
+        "sweep",
+        s(&spec),
+        "--slurm",
+        "--cpus-per-task",
+        "1",
+        "--throttle",
+        "2",
+        "--poll",
+        "0.5",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("submitted job array") && err.contains("(4 tasks)"), "{err}");
+    assert!(stdout.contains("4 runs: 4 done"), "{stdout}");
+    let script = fs::read_to_string(out.join("slurm/job.sh")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-3%2"), "{script}");
+    for r in RUNS {
+        assert!(out.join(r).join("DONE").is_file(), "{r}");
+        assert_eq!(logs(&out.join(r)), logs(&local.join(r)), "{r}: Slurm and --local differ");
+    }
+    // One Slurm output file per array task.
+    let outs = fs::read_dir(out.join("slurm"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".out"));
+    assert_eq!(outs.count(), 4);
+    // Re-submitting a finished sweep submits nothing.
+    let (code, _, err) = dgn(&["sweep", s(&spec), "--slurm", "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("(0 to run, 4 done") && !err.contains("submitted"), "{err}");
+    fs::remove_dir_all(&dir).unwrap();
+}
