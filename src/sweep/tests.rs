@@ -254,3 +254,71 @@ fn run_state_reads_the_run_directory() {
     assert_eq!(run_state(&dir), RunState::Done);
     fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `experiments/figN[_cpu].toml`, expanded.
+fn figure(stem: &str) -> Vec<PlannedRun> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("experiments/{stem}.toml"));
+    let s = Spec::load(&path).unwrap();
+    s.expand(&spec::spec_dir(&path), Path::new("/sweeps/f"), &[]).unwrap()
+}
+
+#[test]
+fn the_figure_specs_carry_the_papers_settings() {
+    for n in 3..=7 {
+        for (stem, paper) in [(format!("fig{n}"), true), (format!("fig{n}_cpu"), false)] {
+            let runs = figure(&stem);
+            let mut seeds = std::collections::BTreeMap::<(String, String), Vec<u64>>::new();
+            for r in &runs {
+                let c = spec::run_config(r).unwrap();
+                seeds.entry((r.panel.clone(), r.label.clone())).or_default().push(c.seed);
+                let want = if paper { (400_000, 25_000, 100) } else { (30_000, 2_500, 50) };
+                assert_eq!((c.steps, c.eval_every, c.eval_episodes), want, "{stem} {}", r.dir);
+                assert_eq!(c.preset.name(), if paper { "paper" } else { "cpu" }, "{stem}");
+            }
+            assert!(seeds.values().all(|s| s.len() >= 3), "{stem}: every curve needs ≥ 3 seeds");
+        }
+    }
+    let labels = |stem: &str| -> Vec<String> {
+        let mut l: Vec<String> = figure(stem).into_iter().map(|r| r.label).collect();
+        l.dedup();
+        l
+    };
+    assert_eq!(labels("fig3_cpu"), ["DGN", "RLPD", "IBRL", "RFT", "IQL"]);
+    assert_eq!(figure("fig3").len(), 4 * 5 * 3);
+    assert_eq!(labels("fig5_cpu"), ["DGN", "DGN (global Σ)", "RLPD"]);
+    assert!(figure("fig5").iter().filter(|r| r.method == "dgn_global").all(|r| spec::run_config(
+        r
+    )
+    .unwrap()
+    .dgn
+    .global));
+    assert_eq!(
+        labels("fig6_cpu"),
+        [
+            "DGN, 10 demos",
+            "DGN, 50 demos",
+            "DGN, 100 demos",
+            "RLPD, 10 demos",
+            "RLPD, 50 demos",
+            "RLPD, 100 demos"
+        ]
+    );
+    assert_eq!(
+        labels("fig7_cpu"),
+        ["DGN (hidden 64)", "DGN (hidden 128)", "DGN (hidden 256)", "RLPD"]
+    );
+    // Fig. 4: DGN on IBRL's dropout actor; IBRL's underfit BC; the mh-worse panel.
+    for r in figure("fig4") {
+        let c = spec::run_config(&r).unwrap();
+        match r.method.as_str() {
+            "dgn_dropout" | "dgn_dropout_mh" => assert_eq!(c.actor_dropout, 0.5),
+            "ibrl_underfit" => assert_eq!(c.bc.epochs, 2),
+            _ => {}
+        }
+        if r.method.ends_with("_mh") {
+            assert_eq!((c.demos.filter.as_str(), c.demos.num), ("worse", 50));
+            assert_eq!(r.panel, format!("{}, mh worse", r.task));
+            assert_eq!(r.dataset.as_ref().unwrap().style, "mh");
+        }
+    }
+}
