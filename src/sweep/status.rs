@@ -56,8 +56,8 @@ pub fn collect(sweep_dir: &Path) -> Result<Vec<RunStatus>, String> {
 
 /// The status table, with a one-line count by state.
 pub fn table(rows: &[RunStatus]) -> String {
-    let w = rows.iter().map(|r| r.dir.len()).max().unwrap_or(3).max(3);
-    let lw = rows.iter().map(|r| r.label.len()).max().unwrap_or(5).max(5);
+    let w = rows.iter().map(|r| r.dir.chars().count()).max().unwrap_or(3).max(3);
+    let lw = rows.iter().map(|r| r.label.chars().count()).max().unwrap_or(5).max(5);
     let mut s = format!(
         "{:<w$}  {:<lw$}  {:<11}  {:>17}  {:>16}\n",
         "run", "label", "state", "step", "last eval"
