@@ -5,6 +5,7 @@ pub mod bench_learner;
 pub mod bench_peak;
 pub mod demos;
 pub mod inspect;
+pub mod plot;
 pub mod replay;
 pub mod rl_env;
 pub mod train;

@@ -60,6 +60,9 @@ enum Command {
     /// Train DGN or a baseline (RLPD, IBRL, RFT, IQL, BC) on a task; writes config.toml,
     /// eval.csv, train.csv and checkpoints.
     Train(Box<TrainArgs>),
+    /// Plot an eval.csv column (success rate) vs env steps, mean ± s.e. over seeds, one panel
+    /// per task, from sweep directories (manifest.json) or run directories; writes FIG.csv too.
+    Plot(PlotArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -257,6 +260,52 @@ fn train(a: TrainArgs) -> CliResult {
     Ok(())
 }
 
+#[derive(clap::Args)]
+struct PlotArgs {
+    /// Sweep directories (with manifest.json) or directories searched for runs (config.toml
+    /// and eval.csv).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// The figure: FIG.png or FIG.svg; FIG.csv (and FIG.md with --table) are written beside it.
+    #[arg(short = 'o', long = "out")]
+    out: PathBuf,
+    /// The column to plot.
+    #[arg(long, default_value = "success_rate")]
+    metric: String,
+    /// Each run's CSV log (eval.csv, eval_greedy.csv or pretrain.csv).
+    #[arg(long, default_value = "eval.csv")]
+    file: String,
+    /// Also print a markdown table per task (and write FIG.md).
+    #[arg(long)]
+    table: bool,
+    /// The table's step columns (default: all).
+    #[arg(long, value_delimiter = ',', requires = "table")]
+    table_steps: Option<Vec<u64>>,
+    /// Figure width in pixels (default 480 per panel).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(64..=20000))]
+    width: Option<u32>,
+    /// Figure height in pixels (default 360 per panel row).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(64..=20000))]
+    height: Option<u32>,
+}
+
+fn plot(a: PlotArgs) -> CliResult {
+    let opts = dgn_rs::plot::PlotOptions {
+        dirs: a.dirs,
+        out: a.out,
+        metric: a.metric,
+        file: a.file,
+        table: a.table,
+        table_steps: a.table_steps,
+        width: a.width,
+        height: a.height,
+    };
+    if let Some(table) = dgn_rs::plot::run(&opts)? {
+        print!("{table}");
+    }
+    Ok(())
+}
+
 fn parse_task(s: &str) -> Result<TaskKind, String> {
     TaskKind::parse(s)
         .ok_or_else(|| format!("unknown task {s:?}; expected one of lift, can, square, tool_hang"))
@@ -274,6 +323,7 @@ fn main() -> ExitCode {
             dgn_rs::inspect::inspect(&file).map(|s| print!("{s}")).map_err(Into::into)
         }
         Command::Train(args) => train(*args),
+        Command::Plot(args) => plot(args),
         Command::Bench {
             what: Bench::Learner { preset, iters, threads, default_malloc, learner, json },
         } => {
