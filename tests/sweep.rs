@@ -96,6 +96,13 @@ fn a_local_sweep_runs_skips_finished_runs_resumes_and_refuses_other_configs() {
     assert!(fs::read_to_string(run0.join("sweep.log")).unwrap().contains("resuming at step"));
     assert_eq!(logs(&run0), before);
 
+    // `dgn plot` reads the sweep's manifest: one curve per method over its 2 seeds.
+    let fig = out.join("fig.png");
+    let (code, table, err) = dgn(&["plot", s(&out), "-o", s(&fig), "--table"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(table.contains("| DGN | 2 |") && table.contains("| RLPD | 2 |"), "{table}");
+    assert!(fig.is_file() && out.join("fig.csv").is_file());
+
     // `status` reads the run directories.
     let (code, table, err) = dgn(&["sweep", "status", s(&out)]);
     assert_eq!(code, 0, "{err}");
