@@ -86,6 +86,7 @@ pub mod rft;
 pub mod rng;
 pub mod rollout;
 pub mod td3;
+pub mod tensorboard;
 pub mod tensors;
 pub mod train;
 pub mod trajectory;
