@@ -13,6 +13,12 @@
 //!
 //! All randomness is counter-based ([`crate::rng`]), so a resumed run needs only the counters.
 //! `algo = "bc"` runs [`behaviour_cloning`] alone.
+//!
+//! A run directory holds `config.toml`, `train.csv` (one [`EpisodeRow`] per training episode),
+//! `eval.csv` (one [`EvalRow`] per evaluation), RFT's `pretrain.csv`, IBRL's `eval_greedy.csv`
+//! and `bc/`, `checkpoints/`, `DONE`, and TensorBoard events files (`events.out.tfevents.*`, one
+//! per start of the run) holding the CSVs' rows as scalars under the tags of
+//! [`TB_TRAIN_COLUMNS`].
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufRead, BufReader, BufWriter, Write};
@@ -37,6 +43,7 @@ use crate::replay::EpisodeReplay;
 use crate::rft::{Rft, RftReference};
 use crate::rng::{stream_rng, stream_seed, with_burn_rng, Stream};
 use crate::td3::{Bootstrap, Td3Agent, UpdateStats};
+use crate::tensorboard::EventWriter;
 use crate::trajectory::Trajectory;
 
 pub use crate::rollout::{evaluate, EnvFactory, EvalPolicy, EvalRow, EVAL_SEED_BASE};
@@ -114,6 +121,40 @@ impl EpisodeRow {
 }
 
 pub const EVAL_CSV_HEADER: &str = "step,success_rate,mean_return,episodes,mean_length";
+
+/// The `train.csv` columns a run also writes to TensorBoard, as `train/<column>` at the row's
+/// `step`. Every CSV of a run goes into its events file this way, under these stable tags:
+///
+/// | tags | from | step |
+/// |---|---|---|
+/// | `train/return`, `train/success`, `train/length`, `train/recent_success`, `train/critic_loss`, `train/actor_loss`, `train/q_mean`, `train/dgn_nll`, `train/sigma_diag_mean`, `train/delta_sq_mean`, `train/bc_share`, `train/rft_ratio`, `train/v_loss` | `train.csv` | env steps at the episode's end |
+/// | `eval/success_rate`, `eval/mean_return`, `eval/mean_length` ([`TB_EVAL_COLUMNS`]) | `eval.csv` | env steps |
+/// | `eval_greedy/…`, the same three | IBRL's `eval_greedy.csv` | env steps |
+/// | `pretrain/…`, the same three | RFT's `pretrain.csv` | gradient steps |
+/// | `bc/…`, the same three | a BC run's `eval.csv` (IBRL's `bc/` too) | gradient steps |
+///
+/// A field the CSV leaves empty (a statistic the method lacks, or none yet: before the first
+/// update or refit) writes no scalar. The values are the CSV's, as f32, so TensorBoard shows
+/// what the CSVs hold, and a resumed run can write again, from its CSVs, the kept rows that its
+/// `SessionLog.START` at the checkpoint's step hides (see [`crate::tensorboard`]).
+pub const TB_TRAIN_COLUMNS: [&str; 13] = [
+    "return",
+    "success",
+    "length",
+    "recent_success",
+    "critic_loss",
+    "actor_loss",
+    "q_mean",
+    "dgn_nll",
+    "sigma_diag_mean",
+    "delta_sq_mean",
+    "bc_share",
+    "rft_ratio",
+    "v_loss",
+];
+
+/// The evaluation CSVs' columns written to TensorBoard (see [`TB_TRAIN_COLUMNS`]).
+pub const TB_EVAL_COLUMNS: [&str; 3] = ["success_rate", "mean_return", "mean_length"];
 
 fn eval_csv(r: &EvalRow) -> String {
     format!(
@@ -236,6 +277,7 @@ struct Run<'a, F: EnvFactory> {
     eval_csv: CsvLog,
     /// IBRL's greedy evaluations, when `ibrl.greedy_eval` is on.
     greedy_csv: Option<CsvLog>,
+    tb: Tb,
     evals: Vec<EvalRow>,
     started: Instant,
     wall_before: f64,
@@ -263,23 +305,56 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             _ => None,
         };
         let init_seed = stream_seed(cfg.seed, Stream::Init, 0);
-        let (agent, exploration) = with_burn_rng(&device, init_seed, || {
+        let (mut agent, mut exploration) = with_burn_rng(&device, init_seed, || {
             build_method(cfg, &nets, rl_demos, bc_policy, &device)
         });
         let demo_buf = demo_buffer(cfg, rl_demos)?;
-        let mut c = Counters {
-            format: checkpoint::FORMAT,
-            step: 0,
-            episode: 0,
-            updates: 0,
-            refits: 0,
-            shutoff: ShutOff::new(&cfg.dgn),
-            last_refit: None,
-            wall_s: 0.0,
-            train_rows: 0,
-            eval_rows: 0,
+        let ckpt_root = out.join("checkpoints");
+        let latest =
+            if resume { checkpoint::latest(&ckpt_root).map_err(ckpt(&ckpt_root))? } else { None };
+        let (c, replay) = match &latest {
+            Some(dir) => {
+                let c = checkpoint::read_counters(dir).map_err(ckpt(dir))?;
+                let replay = checkpoint::restore(
+                    dir,
+                    &mut agent,
+                    &mut exploration,
+                    &nets,
+                    cfg.replay.clone(),
+                    &device,
+                )
+                .map_err(ckpt(dir))?;
+                (c, replay)
+            }
+            None => {
+                let mut replay = EpisodeReplay::new(cfg.replay.clone());
+                for d in demo_buf.iter() {
+                    replay.add(d.clone());
+                }
+                (fresh_counters(cfg), replay)
+            }
         };
-        let mut run = Run {
+        // A fresh run's START at 0 hides an older run's events in `out`, as its CSVs are
+        // rewritten; a resumed one's hides what the killed run logged past the checkpoint.
+        let mut tb = Tb::create(out, c.step)?;
+        let train_csv =
+            CsvLog::open(&out.join("train.csv"), TRAIN_CSV_HEADER, c.train_rows, "train", &mut tb)?;
+        let eval_csv =
+            CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, c.eval_rows, "eval", &mut tb)?;
+        let greedy_csv = if cfg.algo == Algo::Ibrl && cfg.ibrl.greedy_eval {
+            let path = out.join("eval_greedy.csv");
+            Some(CsvLog::open(&path, EVAL_CSV_HEADER, c.eval_rows, "eval_greedy", &mut tb)?)
+        } else {
+            None
+        };
+        if latest.is_some() && cfg.algo == Algo::Rft {
+            // Pretraining is not redone, but its gradient steps may lie past the START.
+            let path = out.join("pretrain.csv");
+            let text = fs::read_to_string(&path).map_err(io_err(&path))?;
+            let cols = TbColumns::new("pretrain", EVAL_CSV_HEADER);
+            tb.rows_since(&cols, text.lines().skip(1))?;
+        }
+        Ok(Run {
             cfg,
             factory,
             out,
@@ -287,53 +362,23 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             eval_envs: Vec::new(),
             agent,
             exploration,
-            replay: EpisodeReplay::new(cfg.replay.clone()),
+            replay,
             warmup: WarmupPolicy::Uniform,
             demo_buf,
-            c: c.clone(),
-            resumed: false,
+            resumed: latest.is_some(),
             episode: None,
             ep_updates: (AgentStats::default(), 0),
             batches: Batches::default(),
-            train_csv: CsvLog::closed(),
-            eval_csv: CsvLog::closed(),
-            greedy_csv: None,
-            evals: Vec::new(),
+            evals: eval_csv.rows.clone(),
+            train_csv,
+            eval_csv,
+            greedy_csv,
+            tb,
             started: Instant::now(),
-            wall_before: 0.0,
-            last_ckpt: 0,
-        };
-        let ckpt_root = out.join("checkpoints");
-        let latest =
-            if resume { checkpoint::latest(&ckpt_root).map_err(ckpt(&ckpt_root))? } else { None };
-        if let Some(dir) = latest {
-            c = checkpoint::read_counters(&dir).map_err(ckpt(&dir))?;
-            run.replay = checkpoint::restore(
-                &dir,
-                &mut run.agent,
-                &mut run.exploration,
-                &nets,
-                cfg.replay.clone(),
-                &device,
-            )
-            .map_err(ckpt(&dir))?;
-            run.resumed = true;
-        } else {
-            for d in run.demo_buf.iter() {
-                run.replay.add(d.clone());
-            }
-        }
-        run.train_csv = CsvLog::open(&out.join("train.csv"), TRAIN_CSV_HEADER, c.train_rows)?;
-        run.eval_csv = CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, c.eval_rows)?;
-        if cfg.algo == Algo::Ibrl && cfg.ibrl.greedy_eval {
-            let path = out.join("eval_greedy.csv");
-            run.greedy_csv = Some(CsvLog::open(&path, EVAL_CSV_HEADER, c.eval_rows)?);
-        }
-        run.evals = run.eval_csv.rows.clone();
-        run.wall_before = c.wall_s;
-        run.last_ckpt = c.step;
-        run.c = c;
-        Ok(run)
+            wall_before: c.wall_s,
+            last_ckpt: c.step,
+            c,
+        })
     }
 
     /// 2. The method's pretraining, and the warm-up policy it leaves.
@@ -342,7 +387,8 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         match &mut self.agent {
             Agent::Rft(r) => {
                 let (epochs, len) = (cfg.rft.pretrain_epochs, cfg.rft.pretrain_epoch_len);
-                let mut log = CsvLog::open(&self.out.join("pretrain.csv"), EVAL_CSV_HEADER, 0)?;
+                let path = self.out.join("pretrain.csv");
+                let mut log = CsvLog::open(&path, EVAL_CSV_HEADER, 0, "pretrain", &mut self.tb)?;
                 for epoch in 0..epochs {
                     for k in 0..len {
                         let step = (epoch * len + k) as u64;
@@ -365,7 +411,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                         epoch as u64,
                         step,
                     )?;
-                    log.append(&eval_csv(&row))?;
+                    log.append(&eval_csv(&row), &mut self.tb)?;
                     observer.pretrain_eval("rft", &row);
                 }
                 if cfg.rft.reference == RftReference::Pretrained {
@@ -426,9 +472,9 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             }
             let (envs, step) = (&mut self.eval_envs, self.c.step);
             let g = eval_round(self.cfg, self.factory, envs, &greedy, round, step)?;
-            log.append(&eval_csv(&g))?;
+            log.append(&eval_csv(&g), &mut self.tb)?;
         }
-        self.eval_csv.append(&eval_csv(&row))?;
+        self.eval_csv.append(&eval_csv(&row), &mut self.tb)?;
         self.c.eval_rows += 1;
         observer.eval(&row);
         self.evals.push(row);
@@ -537,7 +583,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             wall_s: self.wall(),
         };
         self.c.episode += 1;
-        self.train_csv.append(&row.csv())?;
+        self.train_csv.append(&row.csv(), &mut self.tb)?;
         self.c.train_rows += 1;
         observer.episode(&row);
         Ok(())
@@ -580,6 +626,22 @@ fn eval_round<F: EnvFactory>(
     let (episodes, horizon) = (cfg.eval_episodes, cfg.horizon);
     evaluate(factory, envs, policy, workers, episodes, horizon, (cfg.seed, round, step))
         .map_err(TrainError::Env)
+}
+
+/// The counters of a run that has not taken a step.
+fn fresh_counters(cfg: &TrainConfig) -> Counters {
+    Counters {
+        format: checkpoint::FORMAT,
+        step: 0,
+        episode: 0,
+        updates: 0,
+        refits: 0,
+        shutoff: ShutOff::new(&cfg.dgn),
+        last_refit: None,
+        wall_s: 0.0,
+        train_rows: 0,
+        eval_rows: 0,
+    }
 }
 
 /// The agent and exploration of `cfg.algo` (burn's RNG, seeded by the caller, initialises them).
@@ -691,7 +753,9 @@ pub fn behaviour_cloning<F: EnvFactory>(
     });
     fs::create_dir_all(out).map_err(io_err(out))?;
     let _ = fs::remove_file(out.join("DONE"));
-    let mut log = CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, 0)?;
+    // BC always starts over, so its START at 0 hides an interrupted attempt's events.
+    let mut tb = Tb::create(out, 0)?;
+    let mut log = CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, 0, "bc", &mut tb)?;
     let (mut envs, mut evals) = (Vec::new(), Vec::new());
     let (mut obs, mut act) = (Vec::new(), Vec::new());
     let mut best = f64::NEG_INFINITY;
@@ -719,7 +783,7 @@ pub fn behaviour_cloning<F: EnvFactory>(
             (cfg.seed, epoch as u64, step),
         )
         .map_err(TrainError::Env)?;
-        log.append(&eval_csv(&row))?;
+        log.append(&eval_csv(&row), &mut tb)?;
         observer.pretrain_eval("bc", &row);
         let save = |file: &Path| {
             policy
@@ -784,19 +848,25 @@ fn ibrl_bc_policy<F: EnvFactory>(
 
 // ---- logs ---------------------------------------------------------------------------------------
 
-/// An append-only CSV whose rows beyond a checkpoint are dropped on resume.
+/// An append-only CSV whose rows beyond a checkpoint are dropped on resume; each row also goes
+/// to the run's events file.
 struct CsvLog {
     path: PathBuf,
-    file: Option<BufWriter<File>>,
+    file: BufWriter<File>,
     rows: Vec<EvalRow>,
+    tb: TbColumns,
 }
 
 impl CsvLog {
-    fn closed() -> CsvLog {
-        CsvLog { path: PathBuf::new(), file: None, rows: Vec::new() }
-    }
-
-    fn open(path: &Path, header: &str, keep_rows: u64) -> Result<CsvLog, TrainError> {
+    /// Opens `path` keeping its first `keep_rows` rows; those at or past `tb`'s START step are
+    /// written to `tb` again (under `prefix`), since the START hides their first copies.
+    fn open(
+        path: &Path,
+        header: &str,
+        keep_rows: u64,
+        prefix: &'static str,
+        tb: &mut Tb,
+    ) -> Result<CsvLog, TrainError> {
         let mut lines = vec![header.to_string()];
         if keep_rows > 0 {
             let f = File::open(path).map_err(io_err(path))?;
@@ -819,13 +889,86 @@ impl CsvLog {
         } else {
             Vec::new()
         };
+        let cols = TbColumns::new(prefix, header);
+        tb.rows_since(&cols, lines[1..].iter().map(String::as_str))?;
         let file = OpenOptions::new().append(true).open(path).map_err(io_err(path))?;
-        Ok(CsvLog { path: path.to_path_buf(), file: Some(BufWriter::new(file)), rows })
+        Ok(CsvLog { path: path.to_path_buf(), file: BufWriter::new(file), rows, tb: cols })
     }
 
-    fn append(&mut self, line: &str) -> Result<(), TrainError> {
-        let f = self.file.as_mut().expect("an open log");
-        writeln!(f, "{line}").and_then(|_| f.flush()).map_err(io_err(&self.path))
+    fn append(&mut self, line: &str, tb: &mut Tb) -> Result<(), TrainError> {
+        let f = &mut self.file;
+        writeln!(f, "{line}").and_then(|_| f.flush()).map_err(io_err(&self.path))?;
+        tb.row(&self.tb, line)?;
+        tb.flush()
+    }
+}
+
+/// Which columns of a CSV go to TensorBoard, and under which tags.
+struct TbColumns {
+    step: usize,
+    /// `(column index, tag)`.
+    tags: Vec<(usize, String)>,
+}
+
+impl TbColumns {
+    /// [`TB_TRAIN_COLUMNS`] of `train.csv`, or [`TB_EVAL_COLUMNS`] of an evaluation CSV.
+    fn new(prefix: &str, header: &str) -> TbColumns {
+        let names: Vec<&str> = header.split(',').collect();
+        let wanted: &[&str] =
+            if header == TRAIN_CSV_HEADER { &TB_TRAIN_COLUMNS } else { &TB_EVAL_COLUMNS };
+        let index = |c: &str| names.iter().position(|n| *n == c).expect("a column of the header");
+        let tags = wanted.iter().map(|c| (index(c), format!("{prefix}/{c}"))).collect();
+        TbColumns { step: index("step"), tags }
+    }
+}
+
+/// A run's events file ([`crate::tensorboard`]), which begins with a `SessionLog.START`.
+struct Tb {
+    w: EventWriter,
+    /// The START's step: TensorBoard hides the run's earlier events from this step on.
+    start: u64,
+}
+
+impl Tb {
+    fn create(dir: &Path, start: u64) -> Result<Tb, TrainError> {
+        let mut w = EventWriter::create(dir).map_err(io_err(dir))?;
+        w.session_start(start).map_err(io_err(w.path()))?;
+        let mut tb = Tb { w, start };
+        tb.flush()?;
+        Ok(tb)
+    }
+
+    /// The numeric fields of a CSV row at its step; empty fields write nothing.
+    fn row(&mut self, cols: &TbColumns, line: &str) -> Result<(), TrainError> {
+        let fields: Vec<&str> = line.split(',').collect();
+        let Some(step) = fields.get(cols.step).and_then(|s| s.parse::<u64>().ok()) else {
+            return Ok(());
+        };
+        for (k, tag) in &cols.tags {
+            if let Some(v) = fields.get(*k).and_then(|f| f.parse::<f64>().ok()) {
+                self.w.scalar(tag, step, v as f32).map_err(io_err(self.w.path()))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the rows (kept from before the START) at or past the START's step again.
+    fn rows_since<'l>(
+        &mut self,
+        cols: &TbColumns,
+        lines: impl Iterator<Item = &'l str>,
+    ) -> Result<(), TrainError> {
+        for line in lines {
+            let step = line.split(',').nth(cols.step).and_then(|s| s.parse::<u64>().ok());
+            if step.is_some_and(|s| s >= self.start) {
+                self.row(cols, line)?;
+            }
+        }
+        self.flush()
+    }
+
+    fn flush(&mut self) -> Result<(), TrainError> {
+        self.w.flush().map_err(io_err(self.w.path()))
     }
 }
 

@@ -1,11 +1,16 @@
-//! The training loop on a toy environment, without any simulator: logs, determinism, and exact
-//! resumption after a real SIGKILL. Small nets (`hidden = 32`, batch 32) keep it quick.
+//! The training loop on a toy environment, without any simulator: logs (CSVs and TensorBoard
+//! events), determinism, and exact resumption after a real SIGKILL. Small nets (`hidden = 32`,
+//! batch 32) keep it quick.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use dgn_core::train::{train, Silent, EVAL_CSV_HEADER, TRAIN_CSV_HEADER};
+use dgn_core::tensorboard::{read_events, Event, SESSION_START};
+use dgn_core::train::{
+    train, Silent, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
+};
 use dgn_core::{Env, Step, TrainConfig, Trajectory};
 
 /// Reach a random goal in the plane: state `[x, y, gx, gy]`, action = velocity / 0.1, success
@@ -150,6 +155,79 @@ fn train_rows(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// Scalars by tag: `(step, value)` in order.
+type Scalars = BTreeMap<String, Vec<(i64, f32)>>;
+
+/// The events files of `dir` in the order TensorBoard reads them (by name).
+fn event_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_str().unwrap().contains("tfevents"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn events(path: &Path) -> Vec<Event> {
+    read_events(path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// What TensorBoard shows for `dir`: every `SessionLog.START` but the run's first drops the
+/// earlier events at or past its step (tensorboard 2.22's `_Purge`; `tools/read_tensorboard.py`
+/// checks against the real thing).
+fn tb_scalars(dir: &Path) -> Scalars {
+    let (mut seen, mut started): (Vec<(String, i64, f32)>, bool) = (Vec::new(), false);
+    for file in event_files(dir) {
+        for e in events(&file) {
+            if e.session_log == Some(SESSION_START) {
+                if started {
+                    seen.retain(|s| s.1 < e.step);
+                }
+                started = true;
+            }
+            seen.extend(e.scalars.into_iter().map(|(tag, v)| (tag, e.step, v)));
+        }
+    }
+    let mut by_tag = Scalars::new();
+    for (tag, step, v) in seen {
+        by_tag.entry(tag).or_default().push((step, v));
+    }
+    by_tag
+}
+
+/// The scalars a run's CSVs call for: `<prefix>/<column>` for every non-empty field of the
+/// TensorBoard columns, at the row's step, as f32.
+fn csv_scalars(dir: &Path, files: &[(&str, &str)]) -> Scalars {
+    let mut by_tag = Scalars::new();
+    for (file, prefix) in files {
+        let text = read(&dir.join(file));
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let cols: &[&str] = if *file == "train.csv" { &TB_TRAIN_COLUMNS } else { &TB_EVAL_COLUMNS };
+        let at = |c: &str| header.iter().position(|h| *h == c).unwrap();
+        for line in text.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let step: i64 = f[at("step")].parse().unwrap();
+            for c in cols.iter().filter(|c| !f[at(c)].is_empty()) {
+                let v: f32 = f[at(c)].parse().unwrap();
+                by_tag.entry(format!("{prefix}/{c}")).or_default().push((step, v));
+            }
+        }
+    }
+    by_tag
+}
+
+/// A run written in one go has one events file: `file_version`, a START at 0, then exactly the
+/// scalars of its CSVs (`files`: name and tag prefix).
+fn assert_tensorboard_mirrors_csvs(dir: &Path, files: &[(&str, &str)]) {
+    let paths = event_files(dir);
+    assert_eq!(paths.len(), 1, "{paths:?}");
+    let e = events(&paths[0]);
+    assert_eq!(e[0].file_version.as_deref(), Some("brain.Event:2"));
+    assert_eq!((e[1].session_log, e[1].step), (Some(SESSION_START), 0));
+    assert_eq!(tb_scalars(dir), csv_scalars(dir, files), "{}", dir.display());
+}
+
 #[test]
 fn a_dgn_run_writes_its_config_logs_and_checkpoint() {
     let dir = out_dir("logs");
@@ -177,6 +255,22 @@ fn a_dgn_run_writes_its_config_logs_and_checkpoint() {
     }
     let resolved = TrainConfig::from_toml(&read(&dir.join("config.toml"))).unwrap();
     assert_eq!(resolved, cfg);
+    // TensorBoard: eval/success_rate is eval.csv's column; one train/return per episode.
+    assert_tensorboard_mirrors_csvs(&dir, &[("train.csv", "train"), ("eval.csv", "eval")]);
+    let tb = tb_scalars(&dir);
+    let success: Vec<(i64, f32)> = eval
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(tb["eval/success_rate"], success);
+    assert_eq!(tb["train/return"].len() as u64, summary.episodes);
+    assert_eq!(tb["train/dgn_nll"].len() as u64, summary.episodes, "a refit at step 0");
+    // Columns this method leaves empty write nothing.
+    assert!(!tb.contains_key("train/bc_share") && !tb.contains_key("train/v_loss"), "{tb:?}");
     let latest = read(&dir.join("checkpoints/LATEST"));
     assert!(dir.join("checkpoints").join(latest.trim()).join("state.json").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
@@ -237,12 +331,22 @@ fn killed_and_resumed_matches_uninterrupted(algo: &str) {
     child.wait().unwrap();
     let before = read(&killed.join("eval.csv"));
     assert!(before.lines().count() < 8, "killed before the end:\n{before}");
+    let latest = read(&killed.join("checkpoints/LATEST"));
+    let resume_step: i64 = latest.trim().trim_start_matches("step-").parse().unwrap();
 
     let summary =
         train(&config(algo, 600), &factory, &demos(8), &killed, true, &mut Silent).unwrap();
     assert_eq!(summary.steps, 600);
     assert_eq!(read(&killed.join("eval.csv")), read(&full.join("eval.csv")));
     assert_eq!(train_rows(&killed), train_rows(&full));
+    // A second events file, starting over at the checkpoint: after TensorBoard's purge the
+    // scalars are the uninterrupted run's.
+    let files = event_files(&killed);
+    assert_eq!(files.len(), 2, "{files:?}");
+    let second = events(&files[1]);
+    assert_eq!(second[0].file_version.as_deref(), Some("brain.Event:2"));
+    assert_eq!((second[1].session_log, second[1].step), (Some(SESSION_START), resume_step));
+    assert_eq!(tb_scalars(&killed), tb_scalars(&full));
     for d in [full, killed] {
         std::fs::remove_dir_all(d).unwrap();
     }
@@ -313,7 +417,20 @@ fn every_method_runs_and_logs_its_own_columns() {
         if algo == "ibrl" {
             assert_eq!(read(&dir.join("bc/eval.csv")).lines().count(), 3, "2 BC epochs");
             assert!(dir.join("bc/bc_best.bpk").is_file() && dir.join("bc/bc_last.bpk").is_file());
+            assert_tensorboard_mirrors_csvs(&dir.join("bc"), &[("eval.csv", "bc")]);
         }
+        let mut logs = vec![("train.csv", "train"), ("eval.csv", "eval")];
+        if algo == "rft" {
+            logs.push(("pretrain.csv", "pretrain"));
+        }
+        assert_tensorboard_mirrors_csvs(&dir, &logs);
+        let tb = tb_scalars(&dir);
+        for (column, present) in
+            [("bc_share", algo == "ibrl"), ("rft_ratio", algo == "rft"), ("v_loss", algo == "iql")]
+        {
+            assert_eq!(tb.contains_key(&format!("train/{column}")), present, "{algo}: {column}");
+        }
+        assert_eq!(tb.contains_key("pretrain/success_rate"), algo == "rft", "{algo}");
         let pretrain = dir.join("pretrain.csv");
         assert_eq!(pretrain.is_file(), algo == "rft", "{algo}");
         if algo == "rft" {
@@ -338,6 +455,9 @@ fn bc_runs_evaluate_each_epoch_and_keep_best_and_last() {
     for f in ["eval.csv", "bc_best.bpk", "bc_last.bpk", "DONE", "config.toml"] {
         assert!(a.join(f).is_file(), "{f}");
     }
+    assert_tensorboard_mirrors_csvs(&a, &[("eval.csv", "bc")]);
+    let steps: Vec<i64> = tb_scalars(&a)["bc/success_rate"].iter().map(|s| s.0).collect();
+    assert_eq!(steps, [150, 300], "BC's steps count gradient steps");
     train(&cfg, &factory, &demos(8), &b, false, &mut Silent).unwrap();
     assert_eq!(read(&a.join("eval.csv")), read(&b.join("eval.csv")));
     let err = train(
@@ -372,6 +492,41 @@ fn ibrl_greedy_evaluations_are_logged_and_resume() {
     train(&cfg, &factory, &demos(8), &cut, true, &mut Silent).unwrap();
     assert_eq!(read(&cut.join("eval_greedy.csv")), greedy);
     assert_eq!(read(&cut.join("eval.csv")), read(&full.join("eval.csv")));
+    let logs = [("train.csv", "train"), ("eval.csv", "eval"), ("eval_greedy.csv", "eval_greedy")];
+    assert_tensorboard_mirrors_csvs(&full, &logs);
+    // The resumed run redoes the evaluation at its checkpoint's step (200, if an episode ended
+    // there): TensorBoard shows it once.
+    assert_eq!(tb_scalars(&cut), tb_scalars(&full));
+    for d in [full, cut] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// RFT's pretraining evaluations count gradient steps (100, 200), so a resume from a checkpoint
+/// before step 200 hides one behind its START; it writes it again from `pretrain.csv`.
+#[test]
+fn rft_resumed_before_its_pretraining_steps_keeps_them_in_tensorboard() {
+    let (full, cut) = (out_dir("rft-tb-full"), out_dir("rft-tb-cut"));
+    let cfg = config("rft", 300);
+    train(&cfg, &factory, &demos(8), &full, false, &mut Silent).unwrap();
+    train(
+        &TrainConfig { steps: 150, ..cfg.clone() },
+        &factory,
+        &demos(8),
+        &cut,
+        false,
+        &mut Silent,
+    )
+    .unwrap();
+    let latest = read(&cut.join("checkpoints/LATEST"));
+    let step: u64 = latest.trim().trim_start_matches("step-").parse().unwrap();
+    assert!((100..200).contains(&step), "a checkpoint between the pretraining steps: {step}");
+    train(&cfg, &factory, &demos(8), &cut, true, &mut Silent).unwrap();
+    assert_eq!(read(&cut.join("eval.csv")), read(&full.join("eval.csv")));
+    let tb = tb_scalars(&cut);
+    let steps: Vec<i64> = tb["pretrain/success_rate"].iter().map(|s| s.0).collect();
+    assert_eq!(steps, [100, 200]);
+    assert_eq!(tb, tb_scalars(&full));
     for d in [full, cut] {
         std::fs::remove_dir_all(d).unwrap();
     }
