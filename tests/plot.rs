@@ -275,6 +275,9 @@ fn a_manifest_panel_replaces_the_task_as_the_panel() {
     let (code, _, err) = dgn(&["plot", s(&root), "-o", s(&fig)]);
     assert_eq!(code, 0, "{err}");
     let csv = fs::read_to_string(root.join("fig.csv")).unwrap();
-    assert!(csv.contains("\nlift,IBRL,0,1,0.5") && csv.contains("\"lift, mh worse\",IBRL,0,1,0.5"), "{csv}");
+    assert!(
+        csv.contains("\nlift,IBRL,0,1,0.5") && csv.contains("\"lift, mh worse\",IBRL,0,1,0.5"),
+        "{csv}"
+    );
     fs::remove_dir_all(&root).unwrap();
 }

@@ -61,6 +61,10 @@ fn local_sweep(dir: &Path) -> PathBuf {
     for r in RUNS {
         let run = out.join(r);
         assert!(run.join("DONE").is_file(), "{r}: {err}");
+        let events = fs::read_dir(&run).unwrap().filter(|e| {
+            e.as_ref().unwrap().file_name().to_string_lossy().starts_with("events.out.tfevents.")
+        });
+        assert_eq!(events.count(), 1, "{r}: one TensorBoard events file per start");
         let (eval, _) = logs(&run);
         let steps: Vec<&str> = eval.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
         assert_eq!(steps, ["0", "100", "200"], "{r}");
