@@ -207,6 +207,24 @@ fn a_slurm_sweep_equals_the_local_one() {
         .unwrap()
         .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".out"));
     assert_eq!(outs.count(), 4);
+    // A task whose node died leaves `running` behind, with another host and a Slurm task that
+    // has left the queue: the next submission resumes it, to the same logs.
+    let run1 = out.join(RUNS[1]);
+    let job = fs::read_to_string(run1.join("sweep-state.json")).unwrap();
+    let job: serde_json::Value = serde_json::from_str(&job).unwrap();
+    let held = serde_json::json!({"state": "running", "host": "gone-node", "pid": 1, "slurm": job["slurm"]});
+    assert!(job["slurm"].as_str().unwrap().contains('_'), "{job}");
+    fs::write(run1.join("sweep-state.json"), held.to_string()).unwrap();
+    fs::remove_file(run1.join("DONE")).unwrap();
+    let (code, table, err) = dgn(&["sweep", "status", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    let row = table.lines().find(|l| l.starts_with("lift/dgn/seed2 ")).unwrap();
+    assert!(row.contains(" interrupted "), "{table}");
+    let (code, _, err) = dgn(&["sweep", s(&spec), "--slurm", "--poll", "0.5", "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("(1 to run, 3 done") && err.contains("(1 tasks)"), "{err}");
+    assert_eq!(logs(&run1), logs(&local.join(RUNS[1])), "the resumed run differs");
+
     // Re-submitting a finished sweep submits nothing.
     let (code, _, err) = dgn(&["sweep", s(&spec), "--slurm", "--out", s(&out)]);
     assert_eq!(code, 0, "{err}");

@@ -173,10 +173,12 @@ fn leaves(t: &toml::Table) -> std::collections::BTreeMap<String, String> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunState {
     Pending,
-    /// `run-task` holds it (on this host with a live pid, or on another host).
+    /// `run-task` holds it (on this host with a live pid, or on another host); `slurm` is the
+    /// holder's `<array job>_<task>` when Slurm ran it.
     Running {
         host: String,
         pid: u32,
+        slurm: String,
     },
     /// Started, not finished, nobody on it: the next sweep resumes it.
     Interrupted,
@@ -203,6 +205,8 @@ struct StateFile {
     pid: u32,
     #[serde(default)]
     error: String,
+    #[serde(default)]
+    slurm: String,
 }
 
 pub fn run_state(dir: &Path) -> RunState {
@@ -213,10 +217,16 @@ pub fn run_state(dir: &Path) -> RunState {
         fs::read_to_string(dir.join(STATE)).ok().and_then(|t| serde_json::from_str(&t).ok());
     match recorded {
         Some(s) if s.state == "running" => {
-            if s.host == hostname() && !pid_alive(s.pid) {
-                RunState::Interrupted
+            // The holder is alive if its pid is (here), if Slurm still lists its task (another
+            // node), or if nothing can tell (another host, no Slurm).
+            let alive = if s.host == hostname() {
+                pid_alive(s.pid)
             } else {
-                RunState::Running { host: s.host, pid: s.pid }
+                s.slurm.is_empty() || slurm::queued(&s.slurm)
+            };
+            match alive {
+                true => RunState::Running { host: s.host, pid: s.pid, slurm: s.slurm },
+                false => RunState::Interrupted,
             }
         }
         Some(s) if s.state == "failed" => RunState::Failed(s.error),
@@ -240,7 +250,9 @@ pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), St
             eprintln!("{}: done, skipping", run.dir);
             return Ok(());
         }
-        RunState::Running { host, pid } if host != hostname() || pid != std::process::id() => {
+        // A requeued Slurm task finds its own earlier attempt's state, maybe from another node.
+        RunState::Running { slurm, .. } if !slurm.is_empty() && slurm == slurm_task() => {}
+        RunState::Running { host, pid, .. } if host != hostname() || pid != std::process::id() => {
             return Err(format!("{}: already running as pid {pid} on {host}", run.dir));
         }
         _ => {}
@@ -267,6 +279,7 @@ fn write_state(dir: &Path, state: &str, error: &str) -> Result<(), String> {
         host: hostname(),
         pid: std::process::id(),
         error: error.into(),
+        slurm: slurm_task(),
     };
     write_atomic(&dir.join(STATE), serde_json::to_string(&s).expect("serialises").as_bytes())
 }
@@ -287,6 +300,15 @@ pub fn hostname() -> String {
 
 fn pid_alive(pid: u32) -> bool {
     PathBuf::from(format!("/proc/{pid}")).exists()
+}
+
+/// `<array job>_<task>` of the Slurm task this process runs in, or empty.
+fn slurm_task() -> String {
+    let var = |k: &str| std::env::var(k).unwrap_or_default();
+    match (var("SLURM_ARRAY_JOB_ID"), var("SLURM_ARRAY_TASK_ID")) {
+        (j, t) if !j.is_empty() && !t.is_empty() => format!("{j}_{t}"),
+        _ => var("SLURM_JOB_ID"),
+    }
 }
 
 /// The run indices that still need work (not done, not held by a live `run-task`).

@@ -159,6 +159,16 @@ fn slurm_cmd(cmd: &str, args: &[&str]) -> Result<String, String> {
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
+/// Whether Slurm still lists the array task `<job>_<task>` (or job); `true` when `squeue`
+/// cannot tell, so that a run is never started twice.
+pub fn queued(task: &str) -> bool {
+    match slurm_cmd("squeue", &["-h", "-j", task, "-o", "%i"]) {
+        Ok(out) => !out.trim().is_empty(),
+        // squeue rejects ids it no longer knows ("Invalid job id specified").
+        Err(e) => !e.contains("Invalid job id"),
+    }
+}
+
 /// Whether a Slurm cluster answers here (`sinfo` runs and lists a node).
 pub fn cluster_available() -> bool {
     slurm_cmd("sinfo", &["-h", "-o", "%T"]).map(|s| !s.trim().is_empty()).unwrap_or(false)

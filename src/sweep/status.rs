@@ -37,7 +37,10 @@ pub fn collect(sweep_dir: &Path) -> Result<Vec<RunStatus>, String> {
                     .or(last_eval.map(|e| e.0)),
             };
             let note = match &state {
-                RunState::Running { host, pid } => format!("pid {pid} on {host}"),
+                RunState::Running { host, pid, slurm } if !slurm.is_empty() => {
+                    format!("pid {pid} on {host}, Slurm task {slurm}")
+                }
+                RunState::Running { host, pid, .. } => format!("pid {pid} on {host}"),
                 RunState::Failed(e) => e.lines().next().unwrap_or("").to_string(),
                 _ => String::new(),
             };

@@ -238,13 +238,15 @@ fn run_state_reads_the_run_directory() {
     fs::write(dir.join("eval.csv"), "step\n").unwrap();
     assert_eq!(run_state(&dir), RunState::Interrupted);
     write_state(&dir, "running", "").unwrap();
-    assert_eq!(run_state(&dir), RunState::Running { host: hostname(), pid: std::process::id() });
+    let me = RunState::Running { host: hostname(), pid: std::process::id(), slurm: slurm_task() };
+    assert_eq!(run_state(&dir), me);
     // A dead pid on this host: interrupted, so the next sweep resumes it.
     let dead = StateFile {
         state: "running".into(),
         host: hostname(),
         pid: u32::MAX - 1,
         error: String::new(),
+        slurm: String::new(),
     };
     fs::write(dir.join(STATE), serde_json::to_string(&dead).unwrap()).unwrap();
     assert_eq!(run_state(&dir), RunState::Interrupted);
