@@ -314,18 +314,24 @@ fn killed_and_resumed_matches_uninterrupted(algo: &str) {
         .env("DGN_TOY_ALGO", algo)
         .spawn()
         .unwrap();
-    // SIGKILL once the checkpoint after step ≥ 300 exists (mid-run, between checkpoints).
+    // SIGKILL once the checkpoint after step ≥ 300 exists and the run has logged an episode
+    // past it (mid-run, between checkpoints). Progress, not a fixed sleep, decides: on an idle
+    // machine the toy run covers its last 300 steps in well under 150 ms.
     let t0 = Instant::now();
+    let rows =
+        || std::fs::read_to_string(killed.join("train.csv")).unwrap_or_default().lines().count();
+    let mut at_checkpoint = None;
     loop {
         let latest = std::fs::read_to_string(killed.join("checkpoints/LATEST")).unwrap_or_default();
         let step: u64 = latest.trim().trim_start_matches("step-").parse().unwrap_or(0);
-        if step >= 300 {
-            std::thread::sleep(Duration::from_millis(150));
-            break;
+        match at_checkpoint {
+            None if step >= 300 => at_checkpoint = Some(rows()),
+            Some(n) if rows() > n => break,
+            _ => {}
         }
         assert!(child.try_wait().unwrap().is_none(), "child finished before it was killed");
         assert!(t0.elapsed() < Duration::from_secs(300), "child made no checkpoint");
-        std::thread::sleep(Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(1));
     }
     child.kill().unwrap(); // SIGKILL on Unix
     child.wait().unwrap();
