@@ -291,7 +291,7 @@ impl Drop for ProgressObserver {
 }
 
 /// `h:mm:ss`.
-fn clock(t: std::time::Duration) -> String {
+pub(crate) fn clock(t: std::time::Duration) -> String {
     let s = t.as_secs();
     format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
 }

@@ -47,12 +47,12 @@ pub fn run(
             let (i, _, started) = running.remove(k);
             finished += 1;
             let dir = &manifest.runs[i].dir;
-            let took = clock(started.elapsed());
+            let took = crate::train::clock(started.elapsed());
             if status.success() {
                 eprintln!(
                     "done   {dir}  [{finished}/{}] in {took}{}",
                     todo.len(),
-                    last_eval(sweep_dir, dir)
+                    last_eval(sweep_dir, &manifest.runs[i])
                 );
             } else {
                 eprintln!(
@@ -100,32 +100,25 @@ fn spawn(
 
 /// One line with each running run's step and last evaluation.
 fn report(sweep_dir: &Path, manifest: &Manifest, running: &[(usize, Child, Instant)]) {
-    let Ok(rows) = status::collect(sweep_dir) else { return };
     let parts: Vec<String> = running
         .iter()
-        .map(|(i, _, _)| {
-            let r = &rows[*i];
+        .filter_map(|(i, _, _)| {
+            let r = status::run_status(sweep_dir, &manifest.runs[*i]).ok()?;
             let step = r.step.map(|s| s.to_string()).unwrap_or("-".into());
             let eval = r
                 .last_eval
                 .map(|(k, x)| format!(", eval {:.0}% @ {k}", 100.0 * x))
                 .unwrap_or_default();
-            format!("{} step {step}/{}{eval}", manifest.runs[*i].dir, r.budget)
+            Some(format!("{} step {step}/{}{eval}", r.dir, r.budget))
         })
         .collect();
     eprintln!("running: {}", parts.join("; "));
 }
 
-fn last_eval(sweep_dir: &Path, dir: &str) -> String {
-    let rows = status::collect(sweep_dir).unwrap_or_default();
-    rows.iter()
-        .find(|r| r.dir == dir)
+fn last_eval(sweep_dir: &Path, run: &super::PlannedRun) -> String {
+    status::run_status(sweep_dir, run)
+        .ok()
         .and_then(|r| r.last_eval)
         .map(|(k, x)| format!(", last eval {:.1}% @ {k}", 100.0 * x))
         .unwrap_or_default()
-}
-
-fn clock(t: Duration) -> String {
-    let s = t.as_secs();
-    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
 }

@@ -65,13 +65,14 @@ impl Manifest {
 }
 
 /// Expands `spec_path` into `sweep_dir`: checks every existing run directory against its
-/// config, generates the datasets the runs need, and writes the manifest.
+/// config, generates the datasets the runs need, and writes the manifest. `spec` was loaded
+/// from `spec_path`.
 pub fn plan(
+    spec: &Spec,
     spec_path: &Path,
     sweep_dir: &Path,
     extra: &[(String, String)],
 ) -> Result<Manifest, String> {
-    let spec = Spec::load(spec_path)?;
     fs::create_dir_all(sweep_dir).map_err(|e| format!("{}: {e}", sweep_dir.display()))?;
     let abs = sweep_dir.canonicalize().map_err(|e| format!("{}: {e}", sweep_dir.display()))?;
     let runs = spec.expand(&spec::spec_dir(spec_path), &abs, extra)?;
@@ -155,18 +156,7 @@ fn config_diff(have: &toml::Table, want: &toml::Table) -> Vec<(String, String, S
 }
 
 fn leaves(t: &toml::Table) -> std::collections::BTreeMap<String, String> {
-    let mut out = std::collections::BTreeMap::new();
-    for (k, v) in t {
-        match v {
-            toml::Value::Table(sub) => {
-                out.extend(leaves(sub).into_iter().map(|(k2, v2)| (format!("{k}.{k2}"), v2)))
-            }
-            _ => {
-                out.insert(k.clone(), v.to_string());
-            }
-        }
-    }
-    out
+    spec::flatten_values(t).into_iter().map(|(k, v)| (k, v.to_string())).collect()
 }
 
 /// Where a run stands, from its directory alone.
@@ -342,9 +332,8 @@ pub fn sweep(
     exec: Executor,
 ) -> Result<(), String> {
     let spec = Spec::load(spec_path)?;
-    let sweep_dir =
-        out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("sweeps").join(&spec.name));
-    let manifest = plan(spec_path, &sweep_dir, extra)?;
+    let sweep_dir = default_dir(&spec, out);
+    let manifest = plan(&spec, spec_path, &sweep_dir, extra)?;
     let todo = todo(&sweep_dir, &manifest);
     let skipped = manifest.runs.len() - todo.len();
     eprintln!(
@@ -404,6 +393,11 @@ pub fn sweep(
     Ok(())
 }
 
+/// `out`, else `sweeps/<spec name>`.
+fn default_dir(spec: &Spec, out: Option<&Path>) -> PathBuf {
+    out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("sweeps").join(&spec.name))
+}
+
 /// The flags' values where given, else the spec's.
 fn merge_slurm(spec: &spec::SlurmSpec, flags: &spec::SlurmSpec) -> spec::SlurmSpec {
     spec::SlurmSpec {
@@ -423,8 +417,7 @@ pub fn dry_run(
     extra: &[(String, String)],
 ) -> Result<String, String> {
     let spec = Spec::load(spec_path)?;
-    let sweep_dir =
-        out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("sweeps").join(&spec.name));
+    let sweep_dir = default_dir(&spec, out);
     let abs = std::env::current_dir().map_err(|e| e.to_string())?.join(&sweep_dir);
     let runs = spec.expand(&spec::spec_dir(spec_path), &abs, extra)?;
     let mut s = format!("{} runs into {}\n", runs.len(), sweep_dir.display());

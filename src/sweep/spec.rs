@@ -426,7 +426,7 @@ fn flatten(t: &toml::Table) -> Vec<(String, String)> {
     flatten_values(t).into_iter().map(|(k, v)| (k, v.to_string())).collect()
 }
 
-fn flatten_values(t: &toml::Table) -> Vec<(String, toml::Value)> {
+pub(super) fn flatten_values(t: &toml::Table) -> Vec<(String, toml::Value)> {
     let mut out = Vec::new();
     for (k, v) in t {
         match v {

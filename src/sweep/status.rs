@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::{run_state, spec, Manifest, RunState};
+use super::{run_state, spec, Manifest, PlannedRun, RunState};
 
 /// What `status` shows for one run.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -21,40 +21,39 @@ pub struct RunStatus {
 
 pub fn collect(sweep_dir: &Path) -> Result<Vec<RunStatus>, String> {
     let manifest = Manifest::load(sweep_dir)?;
-    manifest
-        .runs
-        .iter()
-        .map(|run| {
-            let dir = sweep_dir.join(&run.dir);
-            let cfg = spec::run_config(run)?;
-            let state = run_state(&dir);
-            let last_eval = last_row(&dir.join("eval.csv"))
-                .and_then(|r| Some((r.first()?.parse().ok()?, r.get(1)?.parse().ok()?)));
-            let step = match state {
-                RunState::Done => Some(cfg.steps),
-                _ => last_row(&dir.join("train.csv"))
-                    .and_then(|r| r.get(1)?.parse().ok())
-                    .or(last_eval.map(|e| e.0)),
-            };
-            let note = match &state {
-                RunState::Running { host, pid, slurm } if !slurm.is_empty() => {
-                    format!("pid {pid} on {host}, Slurm task {slurm}")
-                }
-                RunState::Running { host, pid, .. } => format!("pid {pid} on {host}"),
-                RunState::Failed(e) => e.lines().next().unwrap_or("").to_string(),
-                _ => String::new(),
-            };
-            Ok(RunStatus {
-                dir: run.dir.clone(),
-                label: run.label.clone(),
-                state: state.name().into(),
-                step,
-                budget: cfg.steps,
-                last_eval,
-                note,
-            })
-        })
-        .collect()
+    manifest.runs.iter().map(|run| run_status(sweep_dir, run)).collect()
+}
+
+/// One run's line, from its directory under `sweep_dir`.
+pub fn run_status(sweep_dir: &Path, run: &PlannedRun) -> Result<RunStatus, String> {
+    let dir = sweep_dir.join(&run.dir);
+    let cfg = spec::run_config(run)?;
+    let state = run_state(&dir);
+    let last_eval = last_row(&dir.join("eval.csv"))
+        .and_then(|r| Some((r.first()?.parse().ok()?, r.get(1)?.parse().ok()?)));
+    let step = match state {
+        RunState::Done => Some(cfg.steps),
+        _ => last_row(&dir.join("train.csv"))
+            .and_then(|r| r.get(1)?.parse().ok())
+            .or(last_eval.map(|e| e.0)),
+    };
+    let note = match &state {
+        RunState::Running { host, pid, slurm } if !slurm.is_empty() => {
+            format!("pid {pid} on {host}, Slurm task {slurm}")
+        }
+        RunState::Running { host, pid, .. } => format!("pid {pid} on {host}"),
+        RunState::Failed(e) => e.lines().next().unwrap_or("").to_string(),
+        _ => String::new(),
+    };
+    Ok(RunStatus {
+        dir: run.dir.clone(),
+        label: run.label.clone(),
+        state: state.name().into(),
+        step,
+        budget: cfg.steps,
+        last_eval,
+        note,
+    })
 }
 
 /// The status table, with a one-line count by state.
