@@ -6,9 +6,7 @@ use std::path::{Path, PathBuf};
 use envs::experts::{self, Operator, Style};
 use envs::record::{record_episode, RecordConfig};
 use envs::robomimic::{write_set, Demo, DemoSet};
-use envs::{EnvConfig, RobosuiteEnv, TaskKind};
-use rand::rngs::StdRng;
-use rand::SeedableRng;
+use envs::{EnvConfig, PhysicsOrder, RobosuiteEnv, TaskKind};
 
 /// Which kind of dataset: robomimic's proficient-human (`ph`) or multi-human (`mh`) flavour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +23,24 @@ impl DatasetStyle {
             "mh" => Ok(DatasetStyle::Mh),
             _ => Err(format!("unknown style {s:?}; expected ph or mh")),
         }
+    }
+}
+
+/// What to generate: `n` successful demos of `task` in `style`, from `seed`, simulated in the
+/// `physics` order (recorded in `data@env_args`, so `dgn replay` replays them in the same order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DemoSpec {
+    pub task: TaskKind,
+    pub n: usize,
+    pub style: DatasetStyle,
+    pub seed: u64,
+    pub physics: PhysicsOrder,
+}
+
+impl DemoSpec {
+    /// `n` demos of `task` in `style` from `seed`, in the default (fast) physics order.
+    pub fn new(task: TaskKind, n: usize, style: DatasetStyle, seed: u64) -> DemoSpec {
+        DemoSpec { task, n, style, seed, physics: PhysicsOrder::Fast }
     }
 }
 
@@ -51,20 +67,16 @@ fn operator_name(op: Operator) -> &'static str {
 }
 
 /// Generates `n` successful expert demos for `task` and writes them to `out`. Deterministic:
-/// attempt `k` resets the env with seed `seed · 1_000_003 + k` and draws the expert's randomness
-/// from the same seed, and failed attempts are skipped.
-pub fn generate(
-    task: TaskKind,
-    n: usize,
-    style: DatasetStyle,
-    seed: u64,
-    out: &Path,
-    progress: bool,
-) -> Result<GenerationStats, String> {
+/// attempt `k` starts episode `seed · 1_000_003 + k` as robosuite's `DataCollectionWrapper` does
+/// ([`envs::record::start_recorded_episode`]: every demo replays exactly from its first state
+/// and `model_file`), the expert's randomness is [`experts::episode_rng`] of the same seed (as in
+/// [`experts::rollout`]), and failed attempts are skipped.
+pub fn generate(spec: &DemoSpec, out: &Path, progress: bool) -> Result<GenerationStats, String> {
+    let DemoSpec { task, n, style, seed, physics } = *spec;
     if n == 0 {
         return Err("--n must be at least 1".into());
     }
-    let cfg = EnvConfig::new(task);
+    let cfg = EnvConfig { physics, ..EnvConfig::new(task) };
     let mut env = RobosuiteEnv::new(cfg.clone()).map_err(|e| e.to_string())?;
     let rc = RecordConfig { steps_after_success: STEPS_AFTER_SUCCESS, max_steps: cfg.horizon };
     let bar = progress.then(|| {
@@ -106,7 +118,7 @@ pub fn generate(
         let episode_seed = seed.wrapping_mul(1_000_003).wrapping_add(attempts as u64);
         attempts += 1;
         let mut expert = experts::expert(task, expert_style);
-        let mut rng = StdRng::seed_from_u64(episode_seed);
+        let mut rng = experts::episode_rng(episode_seed);
         let mut started = false;
         let name = format!("demo_{k}");
         let demo = record_episode(&mut env, episode_seed, &name, rc, &mut |env: &RobosuiteEnv| {
@@ -171,9 +183,15 @@ pub fn cache_dir() -> PathBuf {
     home.join(".cache/dgn-rs")
 }
 
+/// The version of the default datasets' bytes, part of their cache file name: bump it whenever
+/// generation changes what it writes. 2: episodes start as robosuite's `DataCollectionWrapper`
+/// starts them, and `data@env_args` records the physics order.
+pub const DEFAULT_DATASET_VERSION: u32 = 2;
+
 /// The default ph dataset for `task`, generated deterministically (seed 0) on first use.
 pub fn default_dataset(task: TaskKind, progress: bool) -> Result<PathBuf, String> {
-    let path = cache_dir().join(format!("demos/{}_ph_{DEFAULT_NUM_DEMOS}_seed0.hdf5", task.name()));
+    let name = format!("{}_ph_{DEFAULT_NUM_DEMOS}_seed0_v{DEFAULT_DATASET_VERSION}", task.name());
+    let path = cache_dir().join(format!("demos/{name}.hdf5"));
     if !path.is_file() {
         if progress {
             eprintln!(
@@ -181,7 +199,8 @@ pub fn default_dataset(task: TaskKind, progress: bool) -> Result<PathBuf, String
                 path.display()
             );
         }
-        generate_atomic(task, DEFAULT_NUM_DEMOS, DatasetStyle::Ph, 0, &path, progress)?;
+        let spec = DemoSpec::new(task, DEFAULT_NUM_DEMOS, DatasetStyle::Ph, 0);
+        generate_atomic(&spec, &path, progress)?;
     }
     Ok(path)
 }
@@ -189,10 +208,7 @@ pub fn default_dataset(task: TaskKind, progress: bool) -> Result<PathBuf, String
 /// [`generate`] into a temporary file renamed into place: processes that race to make the same
 /// file (parallel runs on first use) each see either no file or a whole one.
 pub fn generate_atomic(
-    task: TaskKind,
-    n: usize,
-    style: DatasetStyle,
-    seed: u64,
+    spec: &DemoSpec,
     out: &Path,
     progress: bool,
 ) -> Result<GenerationStats, String> {
@@ -200,7 +216,7 @@ pub fn generate_atomic(
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     let tmp = out.with_extension(format!("hdf5.tmp{}", std::process::id()));
-    let stats = generate(task, n, style, seed, &tmp, progress);
+    let stats = generate(spec, &tmp, progress);
     let stats = stats.inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })?;

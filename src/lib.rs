@@ -10,3 +10,4 @@ pub mod replay;
 pub mod rl_env;
 pub mod sweep;
 pub mod train;
+pub mod validate;

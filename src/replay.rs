@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use envs::robomimic::DemoFile;
-use envs::{EnvConfig, RobosuiteEnv, TaskKind};
+use envs::{EnvConfig, PhysicsOrder, RobosuiteEnv, TaskKind};
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct DemoReplay {
@@ -20,6 +20,8 @@ pub struct DemoReplay {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct FileReplay {
     pub file: String,
+    /// The physics order replayed in: `fast` or `robosuite`.
+    pub physics: String,
     pub max_qpos_err: f64,
     pub demos: Vec<DemoReplay>,
 }
@@ -64,43 +66,33 @@ pub fn detect_task(f: &DemoFile) -> Result<TaskKind, String> {
 }
 
 /// Replays every demo with robomimic's `reset_to` semantics from its first state and the file's
-/// `model_file`.
-pub fn replay_file(path: &Path, task: Option<TaskKind>) -> Result<FileReplay, String> {
+/// `model_file`, in `physics` order if given, else the order the file records (dgn-rs demos),
+/// else robosuite's own (robosuite's and robomimic's files). A file with a problem that blocks
+/// replay (see [`crate::validate`]) is refused before anything runs.
+pub fn replay_file(
+    path: &Path,
+    task: Option<TaskKind>,
+    physics: Option<PhysicsOrder>,
+) -> Result<FileReplay, String> {
     let f = DemoFile::open(path).map_err(|e| e.to_string())?;
-    let task = match task {
-        Some(t) => t,
-        None => detect_task(&f)?,
+    let check = crate::validate::check(&f, task, None);
+    check.refuse(path, false)?;
+    let task = check.task.ok_or_else(|| format!("{}: cannot tell the task", path.display()))?;
+    let physics = physics.or(check.physics).unwrap_or(PhysicsOrder::Robosuite);
+    let cfg = EnvConfig {
+        horizon: usize::MAX,
+        terminate_on_success: false,
+        physics,
+        ..EnvConfig::new(task)
     };
-    let cfg =
-        EnvConfig { horizon: usize::MAX, terminate_on_success: false, ..EnvConfig::new(task) };
     let mut env = RobosuiteEnv::new(cfg).map_err(|e| e.to_string())?;
     let demos = f.demos().map_err(|e| e.to_string())?;
-    if demos.is_empty() {
-        return Err(format!("{}: data/ holds no demo_<k> groups", path.display()));
-    }
     let mut out = Vec::new();
     for name in demos {
         let g = format!("data/{name}");
         let states = f.array(&format!("{g}/states")).map_err(|e| e.to_string())?;
         let actions = f.array(&format!("{g}/actions")).map_err(|e| e.to_string())?;
         let xml = f.attr_string(&g, "model_file").map_err(|e| e.to_string())?;
-        let state_len = env.model().state_len();
-        if states.cols != state_len {
-            return Err(format!(
-                "{}: {g}/states has {} columns, but a {task} state has {state_len}",
-                path.display(),
-                states.cols
-            ));
-        }
-        if actions.cols != 7 || actions.rows == 0 || states.rows < actions.rows {
-            return Err(format!(
-                "{}: {g}/actions has shape ({}, {}); expected (T, 7) with T ≤ {} states",
-                path.display(),
-                actions.rows,
-                actions.cols,
-                states.rows
-            ));
-        }
         let origin = format!("{}:{g}@model_file", path.display());
         env.reset_to(states.row(0), Some((&xml, &origin))).map_err(|e| e.to_string())?;
         let obs_keys: Vec<String> = f
@@ -170,5 +162,14 @@ pub fn replay_file(path: &Path, task: Option<TaskKind>) -> Result<FileReplay, St
         });
     }
     let max_qpos_err = out.iter().map(|d| d.max_qpos_err).fold(0.0, f64::max);
-    Ok(FileReplay { file: path.display().to_string(), max_qpos_err, demos: out })
+    let physics = match physics {
+        PhysicsOrder::Fast => "fast",
+        PhysicsOrder::Robosuite => "robosuite",
+    };
+    Ok(FileReplay {
+        file: path.display().to_string(),
+        physics: physics.to_string(),
+        max_qpos_err,
+        demos: out,
+    })
 }

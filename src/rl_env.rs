@@ -64,6 +64,15 @@ impl TaskEnv {
     pub fn inner(&self) -> &RobosuiteEnv {
         &self.env
     }
+
+    /// Starts episode `seed` as `dgn demos` records one
+    /// ([`envs::record::start_recorded_episode`]) and returns its policy state: demo `k` of a
+    /// generated file is this episode under the expert.
+    pub fn reset_as_recorded(&mut self, seed: u64) -> Result<Vec<f32>, String> {
+        envs::record::start_recorded_episode(&mut self.env, seed).map_err(|e| e.to_string())?;
+        self.last = self.stack.reset(live_frame(&self.env.observe(), &self.keys));
+        Ok(self.last.clone())
+    }
 }
 
 impl Env for TaskEnv {
@@ -132,18 +141,8 @@ pub fn load_demos(
     }
     let file = DemoFile::open(path).map_err(|e| e.to_string())?;
     let set = file.read_set(filter, Some(num)).map_err(|e| e.to_string())?;
-    if let Some(args) = &set.env_args {
-        let name = serde_json::from_str::<serde_json::Value>(args)
-            .ok()
-            .and_then(|v| v.get("env_name").and_then(|n| n.as_str()).map(String::from));
-        if let Some(name) = name.filter(|n| n != task.env_name()) {
-            return Err(format!(
-                "{}: data@env_args names env {name:?}, but the task is {task} ({})",
-                path.display(),
-                task.env_name()
-            ));
-        }
-    }
+    let names: Vec<String> = set.demos.iter().map(|d| d.name.clone()).collect();
+    crate::validate::check(&file, Some(task), Some(&names)).refuse(path, true)?;
     let keys = state_keys(task);
     let mut out = Vec::with_capacity(set.demos.len());
     for d in &set.demos {

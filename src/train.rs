@@ -61,6 +61,21 @@ pub struct ConfigRequest {
     pub overrides: Vec<(String, String)>,
 }
 
+/// The top-level keys a config file must give: those whose removal from a shipped config makes
+/// it fail to parse (computed, so the list cannot go stale).
+pub fn required_keys() -> Vec<String> {
+    let text = shipped_config(TaskKind::Lift, Algo::Dgn, "cpu").expect("shipped config");
+    let full: toml::Table = toml::from_str(text).expect("shipped configs parse");
+    full.keys()
+        .filter(|k| {
+            let mut t = full.clone();
+            t.remove(*k);
+            toml::Value::Table(t).try_into::<TrainConfig>().is_err()
+        })
+        .map(|k| format!("`{k}`"))
+        .collect()
+}
+
 /// The resolved config. Errors name the file and the key.
 pub fn resolve_config(req: &ConfigRequest) -> Result<TrainConfig, String> {
     let (origin, text) = match &req.file {
@@ -93,9 +108,17 @@ pub fn resolve_config(req: &ConfigRequest) -> Result<TrainConfig, String> {
     for (k, v) in &overrides {
         set_toml_key(&mut doc, k, v).map_err(|e| format!("override {k}={v}: {e}"))?;
     }
-    let cfg: TrainConfig = toml::Value::Table(doc)
-        .try_into()
-        .map_err(|e: toml::de::Error| format!("{origin} (with overrides): {}", e.message()))?;
+    let cfg: TrainConfig = toml::Value::Table(doc).try_into().map_err(|e: toml::de::Error| {
+        let mut msg = format!("{origin} (with overrides): {}", e.message());
+        if e.message().starts_with("missing field") {
+            msg += &format!(
+                "; a config file needs the top-level keys {} (every other key has the official \
+                 default); start from a shipped config such as configs/lift_dgn_cpu.toml",
+                required_keys().join(", ")
+            );
+        }
+        msg
+    })?;
     cfg.validate().map_err(|e| format!("{origin}: {e}"))?;
     TaskKind::parse(&cfg.task).ok_or_else(|| {
         format!("{origin}: `task` = {:?}; expected lift, can, square or tool_hang", cfg.task)

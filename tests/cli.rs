@@ -142,9 +142,15 @@ fn inspect_summarises_a_demo_file() {
     assert!(out.contains("success   3/3"), "{out}");
     assert!(out.contains("mask      train: 2 demos"), "{out}");
     assert!(out.contains("obs       object                           (51, 10)"), "{out}");
+    assert!(out.contains("usable    for training and replay"), "{out}");
+    // robosuite's raw demos (unclipped actions, no obs) replay but cannot be trained on.
     let (code, out, _) = dgn(&["inspect", LIFT_DEMO]);
-    assert_eq!(code, 0);
-    assert!(out.contains("warning   actions outside [-1, 1]"), "{out}");
+    assert_eq!(code, 1);
+    assert!(out.contains("usable    for replay only"), "{out}");
+    assert!(out.contains("is 3.75, outside [-1, 1]") && out.contains("[blocks training]"), "{out}");
+    assert!(out.contains("data/demo_1/obs: is missing"), "{out}");
+    let (code, _, err) = dgn(&["inspect", LIFT_DEMO, "--for", "replay"]);
+    assert_eq!(code, 0, "{err}");
     let (code, _, err) = dgn(&["inspect", "/no/such.hdf5"]);
     assert_eq!(code, 1);
     assert!(err.contains("/no/such.hdf5: /: no such file"), "{err}");

@@ -343,17 +343,17 @@ fn dgn_train_rejects_bad_arguments_clearly() {
 }
 
 /// The states the learners see in demos are the states the env produces: replaying a generated
-/// demo's actions from the same reset seed reproduces its stacked states and its success.
+/// demo's actions from its recorded start reproduces its stacked states and its success.
 #[test]
 fn demo_states_match_the_env_states_they_were_recorded_from() {
     let file = tmp("demo-states").with_extension("hdf5");
-    dgn_rs::demos::generate(TaskKind::Lift, 2, dgn_rs::demos::DatasetStyle::Ph, 0, &file, false)
-        .unwrap();
+    let spec = dgn_rs::demos::DemoSpec::new(TaskKind::Lift, 2, dgn_rs::demos::DatasetStyle::Ph, 0);
+    dgn_rs::demos::generate(&spec, &file, false).unwrap();
     let demos = load_demos(&file, TaskKind::Lift, None, 2).unwrap();
     let mut env = TaskEnv::new(TaskKind::Lift, 200).unwrap();
     for (k, d) in demos.iter().enumerate() {
-        // Lift's expert succeeds on every attempt, so demo k came from reset seed k.
-        let mut s = env.reset(k as u64);
+        // Lift's expert succeeds on every attempt, so demo k came from episode seed k.
+        let mut s = env.reset_as_recorded(k as u64).unwrap();
         let mut worst = 0f32;
         let mut success = false;
         for t in 0..d.len() {

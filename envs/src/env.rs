@@ -71,6 +71,28 @@ pub enum PhysicsOrder {
     Robosuite,
 }
 
+/// The top-level `data@env_args` key under which dgn-rs states how its demos were simulated
+/// (`{"physics": "fast" | "robosuite"}`). robomimic reads only `env_name`, `type` and
+/// `env_kwargs` (utils/env_utils.py `create_env_from_metadata`), so the key costs it nothing.
+pub const ENV_ARGS_KEY: &str = "dgn_rs";
+
+/// The physics order a file's `data@env_args` JSON records under [`ENV_ARGS_KEY`]; `Ok(None)` for
+/// files dgn-rs did not write (robosuite's and robomimic's own, simulated in
+/// [`PhysicsOrder::Robosuite`]'s order).
+pub fn physics_of_env_args(env_args: &str) -> Result<Option<PhysicsOrder>, String> {
+    let v: serde_json::Value =
+        serde_json::from_str(env_args).map_err(|e| format!("data@env_args is not JSON: {e}"))?;
+    let Some(ours) = v.get(ENV_ARGS_KEY) else { return Ok(None) };
+    let physics = ours.get("physics").ok_or_else(|| {
+        format!("data@env_args[{ENV_ARGS_KEY:?}] has no \"physics\" key (expected \"fast\" or \"robosuite\")")
+    })?;
+    serde_json::from_value(physics.clone()).map(Some).map_err(|_| {
+        format!(
+            "data@env_args[{ENV_ARGS_KEY:?}][\"physics\"] is {physics}; expected \"fast\" or \"robosuite\""
+        )
+    })
+}
+
 /// Everything that defines an environment. Defaults follow robosuite and the official DGN code.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
@@ -143,7 +165,8 @@ impl EnvConfig {
                 "hard_reset": true,
                 "use_object_obs": true,
                 "initialization_noise": {"type": "gaussian", "magnitude": self.init_noise}
-            }
+            },
+            ENV_ARGS_KEY: {"physics": self.physics}
         })
         .to_string()
     }
@@ -306,8 +329,14 @@ impl RobosuiteEnv {
         start: ReplayStart,
     ) -> SimResult<Obs> {
         if let Some((xml, origin)) = model_xml {
+            let parked = self.cfg.task.parked_bodies();
             let adapted = crate::foreign::adapt(xml, &assets_dir(), origin)
                 .and_then(|x| cap_sizes(&x, origin, &self.cfg))
+                .and_then(|x| match self.cfg.simulate_parked_objects {
+                    true => Ok(x),
+                    false => exclude_parked_contacts(&x, parked)
+                        .ok_or_else(|| "no closing </mujoco> tag".to_string()),
+                })
                 .map_err(|message| SimError::Xml { origin: origin.to_string(), message })?;
             let model = Arc::new(Model::from_xml_str(&adapted, assets_dir(), origin)?);
             self.install_model(model)?;

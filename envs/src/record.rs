@@ -14,8 +14,35 @@ pub struct RecordConfig {
     pub max_steps: usize,
 }
 
-/// Rolls out `policy` from `env.reset(seed)` and returns the episode as a robomimic demo if it
-/// succeeded, else `None`. Observations are stored as robomimic's `dataset_states_to_obs.py`
+/// How a recorded episode began: what its demo stores to replay it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedStart {
+    /// The episode's model as robosuite XML (the demo's `model_file`).
+    pub model_file: String,
+    /// The flattened state the episode was started from (the demo's `states[0]`).
+    pub state: Vec<f64>,
+}
+
+/// Starts episode `seed` the way robosuite's `DataCollectionWrapper` starts every recorded
+/// episode (wrappers/data_collection_wrapper.py:56-78 in robosuite 1.4.1): a randomised
+/// `env.reset(seed)`, then its `model_file` and flattened state are saved, the env is rebuilt from
+/// that XML (controller at the nominal pose), `sim.reset()`, the saved state set and `forward()`.
+/// That is exactly what robomimic's `reset_to(states[0], model_file)` later does
+/// ([`ReplayStart::robomimic`](crate::ReplayStart::robomimic)), so an episode started here replays
+/// open-loop bit for bit from the returned state. It is the state that was *set*, not the one
+/// read back after `forward()`: MuJoCo normalises free-joint quaternions in `qpos` there, which
+/// is not idempotent in floating point (a second pass moves them by an ulp, and the resting
+/// objects' contact solve turns that into ~1e-3 in qvel at the first step).
+pub fn start_recorded_episode(env: &mut RobosuiteEnv, seed: u64) -> SimResult<RecordedStart> {
+    env.reset(seed)?;
+    let model_file = env.model_file()?;
+    let state = env.state();
+    env.reset_to(&state, Some((&model_file, "the recorded episode's model_file")))?;
+    Ok(RecordedStart { model_file, state })
+}
+
+/// Rolls out `policy` from [`start_recorded_episode`] and returns the episode as a robomimic demo
+/// if it succeeded, else `None`. Observations are stored as robomimic's `dataset_states_to_obs.py`
 /// stores them: its key set ([`RobosuiteEnv::observe_robomimic`]), recomputed from each state;
 /// the episode itself is unchanged by the recording. `dones` follows its `done_mode=2`: 1 on success and at the last step.
 pub fn record_episode(
@@ -25,8 +52,7 @@ pub fn record_episode(
     cfg: RecordConfig,
     policy: &mut dyn FnMut(&RobosuiteEnv) -> [f64; 7],
 ) -> SimResult<Option<Demo>> {
-    env.reset(seed)?;
-    let model_file = env.model_file()?;
+    let start = start_recorded_episode(env, seed)?;
     let (mut states, mut actions, mut rewards, mut dones) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut obs: Vec<Obs> = vec![env.observe_robomimic()?];
@@ -34,7 +60,7 @@ pub fn record_episode(
     let mut t = 0;
     loop {
         let a = policy(env).map(|x| x.clamp(-1.0, 1.0));
-        states.push(env.state());
+        states.push(if t == 0 { start.state.clone() } else { env.state() });
         let out = env.step(&a)?;
         actions.push(a);
         obs.push(env.observe_robomimic()?);
@@ -71,6 +97,6 @@ pub fn record_episode(
         dones,
         obs: keys.iter().map(|k| (k.clone(), table(before, k))).collect(),
         next_obs: keys.iter().map(|k| (k.clone(), table(after, k))).collect(),
-        model_file: Some(model_file),
+        model_file: Some(start.model_file),
     }))
 }

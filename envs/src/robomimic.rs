@@ -39,11 +39,12 @@ impl DemoFile {
     pub fn open(path: impl AsRef<Path>) -> Result<DemoFile, DemoFileError> {
         let path = path.as_ref().to_path_buf();
         if !path.is_file() {
-            return Err(DemoFileError {
-                file: path,
-                path: "/".into(),
-                message: "no such file".into(),
-            });
+            let message = if path.is_dir() {
+                "is a directory, not an HDF5 demo file"
+            } else {
+                "no such file"
+            };
+            return Err(DemoFileError { file: path, path: "/".into(), message: message.into() });
         }
         let file = hdf5::File::open(&path).map_err(|e| DemoFileError {
             file: path.clone(),
@@ -220,10 +221,19 @@ impl DemoFile {
             }
         }
         let t = actions.rows;
+        if t == 0 {
+            return Err(self.err(&format!("{g}/actions"), "is empty: a zero-length demo"));
+        }
         if actions.cols != 7 {
             return Err(self.err(
                 &format!("{g}/actions"),
                 format!("expected shape (T, 7), found ({t}, {})", actions.cols),
+            ));
+        }
+        if let Some((i, v)) = actions.data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(self.err(
+                &format!("{g}/actions"),
+                format!("row {}, column {} is {v} (not finite)", i / 7, i % 7),
             ));
         }
         if let Some((i, v)) =
@@ -234,6 +244,16 @@ impl DemoFile {
                 format!("action [{}, {}] = {v} is outside [-1, 1]", i / 7, i % 7),
             ));
         }
+        let finite = |path: &str, a: &Array2| -> Result<(), DemoFileError> {
+            match a.data.iter().position(|v| !v.is_finite()) {
+                None => Ok(()),
+                Some(i) => {
+                    let (r, c) = (i / a.cols.max(1), i % a.cols.max(1));
+                    let v = a.data[i];
+                    Err(self.err(path, format!("row {r}, column {c} is {v} (not finite)")))
+                }
+            }
+        };
         let rows = |path: &str, a: &Array2| -> Result<(), DemoFileError> {
             if a.rows != t {
                 return Err(self.err(path, format!("has {} rows but actions has {t}", a.rows)));
@@ -242,6 +262,7 @@ impl DemoFile {
         };
         let states = self.array(&format!("{g}/states"))?;
         rows(&format!("{g}/states"), &states)?;
+        finite(&format!("{g}/states"), &states)?;
         let vec1 = |key: &str| -> Result<Vec<f64>, DemoFileError> {
             let path = format!("{g}/{key}");
             if !self.has(&path) {
@@ -254,6 +275,7 @@ impl DemoFile {
                 );
             }
             rows(&path, &a)?;
+            finite(&path, &a)?;
             Ok(a.data)
         };
         let rewards = vec1("rewards")?;
@@ -270,6 +292,7 @@ impl DemoFile {
                     let p = format!("{path}/{k}");
                     let a = self.array(&p)?;
                     rows(&p, &a)?;
+                    finite(&p, &a)?;
                     Ok((k, a))
                 })
                 .collect()

@@ -182,7 +182,7 @@ fn trace() {
     };
     let mut env = env(task);
     let mut ex: Box<dyn Expert> = experts::expert(task, style);
-    env.reset(seed).unwrap();
+    envs::record::start_recorded_episode(&mut env, seed).unwrap();
     ex.reset(&env, &mut experts::episode_rng(seed));
     for t in 0..env.config().horizon {
         let a = ex.act(&env);
@@ -238,7 +238,7 @@ fn measure_tool_hang_frame() {
         let mut ex = experts::expert(TaskKind::ToolHang, style);
         let (mut ever, mut end, mut first) = (0, 0, Vec::new());
         for seed in 0..n {
-            env.reset(seed).unwrap();
+            envs::record::start_recorded_episode(&mut env, seed).unwrap();
             ex.reset(&env, &mut experts::episode_rng(seed));
             let mut got = None;
             let last = loop {

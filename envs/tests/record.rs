@@ -67,10 +67,16 @@ fn recorded_demo_is_cut_after_success_and_round_trips() {
     let next = &demo.next_obs.iter().find(|(k, _)| k == "object").unwrap().1;
     let now = demo.obs("object").unwrap();
     assert_eq!(next.row(0), now.row(1));
-    // Recording leaves the episode as it would have been without it.
+    // The episode is exactly what robomimic's reset_to(states[0], model_file) and the recorded
+    // actions reproduce (the start of robosuite's DataCollectionWrapper), and recording the obs
+    // changed nothing in it.
     let mut plain = RobosuiteEnv::new(EnvConfig::new(TaskKind::Lift)).unwrap();
-    plain.reset(11).unwrap();
+    let xml = demo.model_file.as_deref().unwrap();
+    plain.reset_to(demo.states.row(0), Some((xml, "demo_0@model_file"))).unwrap();
     for r in 0..t {
+        if r > 0 {
+            assert_eq!(plain.state(), demo.states.row(r), "state before action {r}");
+        }
         plain.step(demo.actions.row(r)).unwrap();
     }
     assert_eq!(plain.state(), env.state());

@@ -32,6 +32,10 @@ enum Command {
         /// Task, if the file does not say (lift, can, square, tool_hang).
         #[arg(long, value_parser = parse_task)]
         task: Option<TaskKind>,
+        /// Physics order to replay in (fast or robosuite). Default: the one the file records
+        /// (dgn-rs demos), else robosuite's (robosuite's and robomimic's own files).
+        #[arg(long, value_parser = parse_physics)]
+        physics: Option<envs::PhysicsOrder>,
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
@@ -48,6 +52,9 @@ enum Command {
         style: dgn_rs::demos::DatasetStyle,
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Physics order to simulate in (fast or robosuite), recorded in data@env_args.
+        #[arg(long, default_value = "fast", value_parser = parse_physics)]
+        physics: envs::PhysicsOrder,
         /// Output HDF5 file.
         #[arg(short = 'o', long = "out")]
         out: PathBuf,
@@ -56,7 +63,17 @@ enum Command {
         json: bool,
     },
     /// Summarise a robomimic/robosuite demo file: demos, lengths, masks, keys, action ranges.
-    Inspect { file: PathBuf },
+    /// Exits non-zero, after a `problems:` section, if the file fails the checks `dgn replay`
+    /// and training run.
+    Inspect {
+        file: PathBuf,
+        /// What the file must be fit for: train, replay or any (both).
+        #[arg(long = "for", default_value = "any", value_parser = dgn_rs::inspect::Purpose::parse)]
+        purpose: dgn_rs::inspect::Purpose,
+        /// Print one JSON object (summary, problems, usable_for_*) instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Train DGN or a baseline (RLPD, IBRL, RFT, IQL, BC) on a task; writes config.toml,
     /// eval.csv, train.csv and checkpoints.
     Train(Box<TrainArgs>),
@@ -441,22 +458,33 @@ fn plot(a: PlotArgs) -> CliResult {
     Ok(())
 }
 
+fn parse_physics(s: &str) -> Result<envs::PhysicsOrder, String> {
+    match s {
+        "fast" => Ok(envs::PhysicsOrder::Fast),
+        "robosuite" => Ok(envs::PhysicsOrder::Robosuite),
+        _ => Err(format!("unknown physics order {s:?}; expected fast or robosuite")),
+    }
+}
+
 fn parse_task(s: &str) -> Result<TaskKind, String> {
     TaskKind::parse(s)
         .ok_or_else(|| format!("unknown task {s:?}; expected one of lift, can, square, tool_hang"))
 }
 
 fn main() -> ExitCode {
+    // Die quietly on a closed pipe (`dgn replay … | head`), as Unix tools do, instead of
+    // panicking in println!.
+    // SAFETY: restoring a signal's default disposition at start-up, before any thread exists.
+    unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Model { file, steps } => model_info(&file, steps),
-        Command::Replay { file, task, json } => replay(&file, task, json),
-        Command::Demos { task, n, style, seed, out, json } => {
-            demos(task, n, style, seed, &out, json)
+        Command::Replay { file, task, physics, json } => replay(&file, task, physics, json),
+        Command::Demos { task, n, style, seed, physics, out, json } => {
+            let spec = dgn_rs::demos::DemoSpec { task, n, style, seed, physics };
+            demos(&spec, &out, json)
         }
-        Command::Inspect { file } => {
-            dgn_rs::inspect::inspect(&file).map(|s| print!("{s}")).map_err(Into::into)
-        }
+        Command::Inspect { file, purpose, json } => inspect(&file, purpose, json),
         Command::Train(args) => train(*args),
         Command::Sweep(args) => sweep(*args),
         Command::Plot(args) => plot(args),
@@ -484,15 +512,8 @@ fn main() -> ExitCode {
 
 type CliResult = Result<(), Box<dyn std::error::Error>>;
 
-fn demos(
-    task: TaskKind,
-    n: usize,
-    style: dgn_rs::demos::DatasetStyle,
-    seed: u64,
-    out: &std::path::Path,
-    json: bool,
-) -> CliResult {
-    let stats = dgn_rs::demos::generate(task, n, style, seed, out, !json)?;
+fn demos(spec: &dgn_rs::demos::DemoSpec, out: &std::path::Path, json: bool) -> CliResult {
+    let stats = dgn_rs::demos::generate(spec, out, !json)?;
     if json {
         println!("{}", serde_json::to_string(&stats)?);
     } else {
@@ -510,13 +531,32 @@ fn demos(
     Ok(())
 }
 
-fn replay(file: &std::path::Path, task: Option<TaskKind>, json: bool) -> CliResult {
-    let r = dgn_rs::replay::replay_file(file, task)?;
+fn inspect(file: &std::path::Path, purpose: dgn_rs::inspect::Purpose, json: bool) -> CliResult {
+    let s = dgn_rs::inspect::summarize(file)?;
+    if json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else {
+        print!("{}", dgn_rs::inspect::render(&s));
+    }
+    if !purpose.fits(&s) {
+        let n = s.problems.len();
+        return Err(format!("{}: {n} problem(s); see `problems:` above", file.display()).into());
+    }
+    Ok(())
+}
+
+fn replay(
+    file: &std::path::Path,
+    task: Option<TaskKind>,
+    physics: Option<envs::PhysicsOrder>,
+    json: bool,
+) -> CliResult {
+    let r = dgn_rs::replay::replay_file(file, task, physics)?;
     if json {
         println!("{}", serde_json::to_string(&r)?);
         return Ok(());
     }
-    println!("{}: max |Δqpos| {:.3e}", r.file, r.max_qpos_err);
+    println!("{} ({} physics): max |Δqpos| {:.3e}", r.file, r.physics, r.max_qpos_err);
     for d in &r.demos {
         println!(
             "  {:<10} {:>5} steps  max |Δqpos| {:.3e}  success recorded {} replayed {}",

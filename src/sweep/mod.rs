@@ -107,7 +107,8 @@ pub fn prepare_datasets(manifest: &Manifest) -> Result<(), String> {
             Some(d) if done.insert(d.path.clone()) && !Path::new(&d.path).is_file() => {
                 eprintln!("generating {} ({} {} demos, seed {})", d.path, d.n, d.style, d.seed);
                 let style = crate::demos::DatasetStyle::parse(&d.style)?;
-                crate::demos::generate_atomic(task, d.n, style, d.seed, Path::new(&d.path), false)?;
+                let spec = crate::demos::DemoSpec::new(task, d.n, style, d.seed);
+                crate::demos::generate_atomic(&spec, Path::new(&d.path), false)?;
             }
             None if cfg.demos.path.is_empty() && done.insert(run.task.clone()) => {
                 crate::demos::default_dataset(task, true)?;

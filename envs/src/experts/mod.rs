@@ -90,10 +90,14 @@ pub fn episode_rng(seed: u64) -> StdRng {
     StdRng::seed_from_u64(seed ^ 0x5eed_e4be_27c0_ffee)
 }
 
-/// Resets `env` with `seed`, runs `expert` until the episode is done (success, horizon or an
-/// unstable simulation), and returns what happened. The expert's RNG is seeded from `seed`.
+/// Starts episode `seed` as a recorded demo starts ([`start_recorded_episode`]), runs `expert`
+/// until the episode is done (success, horizon or an unstable simulation), and returns what
+/// happened. The expert's RNG is [`episode_rng`]`(seed)`, as `dgn demos` seeds it, so the rates
+/// measured here are the rates of the demo generator.
+///
+/// [`start_recorded_episode`]: crate::record::start_recorded_episode
 pub fn rollout(env: &mut RobosuiteEnv, expert: &mut dyn Expert, seed: u64) -> SimResult<Episode> {
-    env.reset(seed)?;
+    crate::record::start_recorded_episode(env, seed)?;
     expert.reset(env, &mut episode_rng(seed));
     let mut actions = Vec::new();
     let (mut success, mut unstable) = (false, false);
