@@ -44,7 +44,7 @@ pub struct Check {
 }
 
 impl Check {
-    /// The problems that stop `use_` (training or replay), as one error naming the file.
+    /// The problems that block training (`training`) or replay, as one error naming the file.
     pub fn refuse(&self, path: &Path, training: bool) -> Result<(), String> {
         let blocking: Vec<&Problem> = self
             .problems
@@ -62,11 +62,6 @@ impl Check {
         msg += &format!("\n(`dgn inspect {}` lists every problem)", path.display());
         Err(msg)
     }
-}
-
-/// The policy-state keys training reads from `obs/` (see [`crate::rl_env::state_keys`]).
-fn training_keys(task: TaskKind) -> [&'static str; 4] {
-    crate::rl_env::state_keys(task)
 }
 
 /// Checks `demos` of `f` (all demos when `None`) for `task` (else the task the file names).
@@ -245,7 +240,7 @@ fn check_demo(
                    dataset_states_to_obs.py adds obs to raw robosuite demos)";
         problem(format!("{g}/obs"), msg.into(), Blocks::Training);
     } else if let Some(task) = task {
-        for key in training_keys(task) {
+        for key in crate::rl_env::state_keys(task) {
             let at = format!("{g}/obs/{key}");
             if !f.has(&at) {
                 let msg = "is missing (training reads it for the policy state)";

@@ -1,7 +1,8 @@
 //! Scripted experts (`envs::experts`): success rates of the proficient (`ph`) experts on fresh
 //! randomised resets, and the multi-operator (`mh`) experts' distinct behaviour.
 //!
-//! Measured in release on seeds 0..N (see the report in each test's comment); the tests use
+//! Measured in release on seeds 0..N (see the report in each test's comment), with episodes
+//! started as `dgn demos` starts them (`experts::rollout`); the tests use
 //! fewer seeds and thresholds that still reject an expert below its target rate.
 //!
 //! `cargo test --release -p envs --test experts -- --ignored --nocapture measure` prints rates
@@ -41,7 +42,7 @@ fn report(task: TaskKind, style: Style, eps: &[Episode]) {
     }
 }
 
-/// Lift ph: measured 50/50 (100 %) on seeds 0..50, mean 51.4 steps (robomimic ph ≈ 48).
+/// Lift ph: measured 50/50 (100 %) on seeds 0..50, mean 51.2 steps (robomimic ph ≈ 48).
 /// 20 seeds, ≥ 19 required: a 95 % expert passes with probability 0.74, an 80 % one 0.07.
 #[test]
 fn lift_ph_meets_target() {
@@ -51,7 +52,7 @@ fn lift_ph_meets_target() {
     assert!(eps.iter().all(|e| !e.unstable));
 }
 
-/// Can ph: measured 30/30 on seeds 0..30, mean 128 steps (robomimic ph ≈ 116).
+/// Can ph: measured 50/50 on seeds 0..50, mean 130.5 steps (robomimic ph ≈ 116).
 /// 20 seeds, ≥ 16 required (80 %).
 #[test]
 fn can_ph_meets_target() {
@@ -60,7 +61,7 @@ fn can_ph_meets_target() {
     assert!(successes(&eps) >= 16, "can ph: {}/20", successes(&eps));
 }
 
-/// Square ph: measured 30/30 on seeds 0..30, mean 134 steps (robomimic ph ≈ 151).
+/// Square ph: measured 50/50 on seeds 0..50, mean 133.5 steps (robomimic ph ≈ 151).
 /// 20 seeds, ≥ 12 required (60 %).
 #[test]
 fn square_ph_meets_target() {
@@ -77,13 +78,13 @@ fn lift_mh_operators_succeed_and_differ() {
     check_mh(TaskKind::Lift, 0..8, 6);
 }
 
-/// Can mh on 30 seeds: Better 30/30 (115 steps), Okay 26/30 (161), Worse 20/30 (166).
+/// Can mh on 50 seeds: Better 50/50 (117 steps), Okay 47/50 (163), Worse 32/50 (170).
 #[test]
 fn can_mh_operators_succeed_and_differ() {
     check_mh(TaskKind::Can, 0..6, 2);
 }
 
-/// Square mh on 30 seeds: Better 30/30 (120 steps), Okay 28/30 (187), Worse 26/30 (221).
+/// Square mh on 50 seeds: Better 50/50 (118 steps), Okay 43/50 (186), Worse 43/50 (223).
 #[test]
 fn square_mh_operators_succeed_and_differ() {
     check_mh(TaskKind::Square, 0..5, 2);
