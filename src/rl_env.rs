@@ -5,10 +5,10 @@
 
 use std::path::Path;
 
-use dgn_core::{Env, Step, Trajectory};
+use dgn_core::{Env, EnvError, Step, Trajectory};
 use envs::obs::{FrameStack, Obs};
 use envs::robomimic::DemoFile;
-use envs::{EnvConfig, RobosuiteEnv, TaskKind};
+use envs::{EnvConfig, RobosuiteEnv, StepOutput, TaskKind};
 
 /// Frames per policy state.
 pub const STATE_STACK: usize = 3;
@@ -34,13 +34,13 @@ fn live_frame(obs: &Obs, keys: &[&str; 4]) -> Vec<f32> {
 }
 
 /// A robosuite task with the official RL wrapper's protocol: sparse reward, episode ends at the
-/// first success or the horizon; an unstable simulation ends the episode as a time-out.
+/// first success or the horizon. A failed reset, a simulation error and an unstable step are
+/// [`EnvError`]s, which the training loop counts and bounds.
 pub struct TaskEnv {
     env: RobosuiteEnv,
     keys: [&'static str; 4],
     stack: FrameStack,
     frame_dim: usize,
-    last: Vec<f32>,
 }
 
 impl TaskEnv {
@@ -52,18 +52,27 @@ impl TaskEnv {
         let keys = state_keys(task);
         let obs = env.reset(0).map_err(|e| format!("{task}: {e}"))?;
         let frame_dim = live_frame(&obs, &keys).len();
-        Ok(TaskEnv {
-            env,
-            keys,
-            stack: FrameStack::new(STATE_STACK, frame_dim),
-            frame_dim,
-            last: Vec::new(),
-        })
+        Ok(TaskEnv { env, keys, stack: FrameStack::new(STATE_STACK, frame_dim), frame_dim })
     }
 
     pub fn inner(&self) -> &RobosuiteEnv {
         &self.env
     }
+}
+
+/// The trait's view of a robosuite step, given its stacked state: an unstable one (which
+/// robosuite reports as done) is an error, since its state is no state of the task.
+fn step_result(out: &StepOutput, obs: impl FnOnce() -> Vec<f32>) -> Result<Step, EnvError> {
+    if out.unstable {
+        return Err(EnvError::unstable("MuJoCo flagged the simulation as diverging"));
+    }
+    Ok(Step {
+        obs: obs(),
+        reward: out.reward as f32,
+        terminated: out.done && out.success,
+        truncated: out.done && !out.success,
+        success: out.success,
+    })
 }
 
 impl Env for TaskEnv {
@@ -75,47 +84,18 @@ impl Env for TaskEnv {
         7
     }
 
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
-        // A reset that fails (it does not for the shipped scenes) retries with the next seed
-        // rather than aborting a long run.
-        let mut s = seed;
-        let obs = loop {
-            match self.env.reset(s) {
-                Ok(o) => break o,
-                Err(e) => {
-                    eprintln!("warning: reset with seed {s} failed ({e}); trying the next seed");
-                    s = s.wrapping_add(1);
-                }
-            }
-        };
-        self.last = self.stack.reset(live_frame(&obs, &self.keys));
-        self.last.clone()
+    fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
+        let obs = self.env.reset(seed).map_err(|e| {
+            EnvError::reset(format!("{} with seed {seed}: {e}", self.env.config().task))
+        })?;
+        Ok(self.stack.reset(live_frame(&obs, &self.keys)))
     }
 
-    fn step(&mut self, action: &[f32]) -> Step {
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         let a: Vec<f64> = action.iter().map(|x| *x as f64).collect();
-        match self.env.step(&a) {
-            Ok(out) => {
-                self.last = self.stack.push(live_frame(&out.obs, &self.keys));
-                Step {
-                    obs: self.last.clone(),
-                    reward: out.reward as f32,
-                    terminated: out.done && out.success,
-                    truncated: out.done && !out.success,
-                    success: out.success,
-                }
-            }
-            Err(e) => {
-                eprintln!("warning: simulation error, episode ended: {e}");
-                Step {
-                    obs: self.last.clone(),
-                    reward: 0.0,
-                    terminated: false,
-                    truncated: true,
-                    success: false,
-                }
-            }
-        }
+        let out = self.env.step(&a).map_err(|e| EnvError::step(e.to_string()))?;
+        let (stack, keys) = (&mut self.stack, &self.keys);
+        step_result(&out, || stack.push(live_frame(&out.obs, keys)))
     }
 }
 
@@ -173,4 +153,33 @@ pub fn load_demos(
         out.push(traj);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dgn_core::EnvErrorKind;
+    use envs::obs::Obs;
+
+    /// Actions are clamped, so no test action makes MuJoCo diverge; the mapping is tested
+    /// directly.
+    #[test]
+    fn unstable_robosuite_steps_are_errors_and_the_rest_map_to_the_flags() {
+        let out = |success, done, unstable| StepOutput {
+            obs: Obs::default(),
+            reward: success as u8 as f64,
+            success,
+            done,
+            unstable,
+        };
+        let err = step_result(&out(false, true, true), || unreachable!()).unwrap_err();
+        assert_eq!(err.kind, EnvErrorKind::Unstable);
+        assert!(err.to_string().starts_with("unstable simulation: "), "{err}");
+        let s = step_result(&out(true, true, false), || vec![1.0]).unwrap();
+        assert!(s.terminated && !s.truncated && s.success && s.reward == 1.0 && s.obs == [1.0]);
+        let s = step_result(&out(false, true, false), Vec::new).unwrap();
+        assert!(!s.terminated && s.truncated && !s.success);
+        let s = step_result(&out(false, false, false), Vec::new).unwrap();
+        assert!(!s.terminated && !s.truncated);
+    }
 }

@@ -258,8 +258,12 @@ impl Observer for ProgressObserver {
 
     fn eval(&mut self, row: &EvalRow) {
         if self.print_evals {
+            let errors = match row.env_errors {
+                0 => String::new(),
+                n => format!(", {n} env errors"),
+            };
             self.line(format!(
-                "eval step {:>7}: success {:>5.1}% over {} episodes (mean length {:.0})",
+                "eval step {:>7}: success {:>5.1}% over {} episodes (mean length {:.0}{errors})",
                 row.step,
                 100.0 * row.success_rate,
                 row.episodes,
@@ -280,6 +284,10 @@ impl Observer for ProgressObserver {
     }
 
     fn checkpoint(&mut self, _step: u64, _dir: &Path) {}
+
+    fn env_error(&mut self, during: &str, error: &dgn_core::EnvError) {
+        self.line(format!("warning: {during}: {error} (counted in train.csv)"));
+    }
 }
 
 impl Drop for ProgressObserver {

@@ -32,11 +32,11 @@ fn policy_states_have_the_official_sizes_and_order() {
     ] {
         let mut env = TaskEnv::new(task, 10).unwrap();
         assert_eq!((env.obs_dim(), env.action_dim()), (dim, 7), "{task}");
-        let s = env.reset(3);
+        let s = env.reset(3).unwrap();
         assert_eq!(s.len(), dim);
         let frame = dim / 3;
         assert!(s[frame..].iter().all(|x| *x == 0.0), "{task}: older frames zero-padded");
-        let step = env.step(&[0.0; 7]);
+        let step = env.step(&[0.0; 7]).unwrap();
         assert_eq!(&step.obs[frame..2 * frame], &s[..frame], "{task}: newest frame first");
     }
     assert_eq!(state_keys(TaskKind::ToolHang)[0], "object");
@@ -353,14 +353,14 @@ fn demo_states_match_the_env_states_they_were_recorded_from() {
     let mut env = TaskEnv::new(TaskKind::Lift, 200).unwrap();
     for (k, d) in demos.iter().enumerate() {
         // Lift's expert succeeds on every attempt, so demo k came from reset seed k.
-        let mut s = env.reset(k as u64);
+        let mut s = env.reset(k as u64).unwrap();
         let mut worst = 0f32;
         let mut success = false;
         for t in 0..d.len() {
             for (a, b) in s.iter().zip(d.obs_row(t)) {
                 worst = worst.max((a - b).abs());
             }
-            let step = env.step(d.action_row(t));
+            let step = env.step(d.action_row(t)).unwrap();
             success |= step.success;
             s = step.obs;
             if step.terminated || step.truncated {

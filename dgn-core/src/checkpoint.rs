@@ -38,6 +38,22 @@ pub struct Counters {
     pub wall_s: f64,
     pub train_rows: u64,
     pub eval_rows: u64,
+    /// Absent (all zero) in runs from before env errors were counted.
+    #[serde(default)]
+    pub env_failures: EnvFailures,
+}
+
+/// The env failures of a training run (warm-up and training episodes; evaluations count theirs
+/// in `eval.csv`).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+pub struct EnvFailures {
+    /// Episodes that a step error ended (`train.csv`'s `unstable_episodes`).
+    pub unstable_episodes: u64,
+    /// Resets that failed and were retried with another seed (`failed_resets`).
+    pub failed_resets: u64,
+    /// Failures since the last episode that ran without one; the run stops when it reaches
+    /// `max_consecutive_env_failures`.
+    pub streak: u64,
 }
 
 fn format_one() -> u32 {

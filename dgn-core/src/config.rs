@@ -76,6 +76,13 @@ pub struct TrainConfig {
     pub checkpoint_every: u64,
     /// Std of the isotropic exploration noise (RLPD; the fork's fixed `BasicGaussian` 0.1).
     pub exploration_std: f64,
+    /// Stop the run after this many env failures in a row (failed resets and episodes a step
+    /// error ended, e.g. an unstable simulation; an episode without one ends the streak): a rare
+    /// failure is counted and skipped, a broken env stops the run at its last checkpoint
+    /// instead of filling the replay with junk. An evaluation round applies it to its own
+    /// episodes. Default 10.
+    #[serde(default = "default_max_consecutive_env_failures")]
+    pub max_consecutive_env_failures: u64,
     /// Overrides the preset's actor/critic/BC hidden width (0 keeps the preset's).
     #[serde(default)]
     pub hidden: usize,
@@ -102,6 +109,10 @@ pub struct TrainConfig {
     pub rft: RftConfig,
     #[serde(default)]
     pub iql: IqlConfig,
+}
+
+fn default_max_consecutive_env_failures() -> u64 {
+    10
 }
 
 impl TrainConfig {
@@ -145,6 +156,7 @@ impl TrainConfig {
         need(self.horizon > 0, "horizon", "> 0");
         need(self.checkpoint_every > 0, "checkpoint_every", "> 0");
         need(self.exploration_std >= 0.0, "exploration_std", "≥ 0");
+        need(self.max_consecutive_env_failures > 0, "max_consecutive_env_failures", "> 0");
         need(self.td3.batch_size > 0, "td3.batch_size", "> 0");
         need(self.td3.update_every > 0, "td3.update_every", "> 0");
         need(self.td3.num_critic_update > 0, "td3.num_critic_update", "> 0");
@@ -243,6 +255,7 @@ mod tests {
         assert_eq!((c.replay.capacity_episodes, c.replay.n_step, c.replay.gamma), (1000, 3, 0.99));
         assert_eq!((c.dgn.update_every, c.dgn.lr, c.dgn.weight_decay), (1000, 3e-4, 3e-2));
         assert_eq!((c.dgn.batch_size, c.dgn.epochs, c.dgn.shutoff_window), (128, 2, 10));
+        assert_eq!(c.max_consecutive_env_failures, 10);
         assert_eq!(TrainConfig::from_toml(&c.to_toml()).unwrap(), c);
     }
 
@@ -260,6 +273,12 @@ mod tests {
         assert!(e.contains("`actor_dropout` must be in [0, 1)"), "{e}");
         let e = TrainConfig::from_toml(&format!("{MINIMAL}\n[bc]\nepochz = 2")).unwrap_err();
         assert!(e.contains("epochz"), "{e}");
+        let e = TrainConfig::from_toml(&format!("{MINIMAL}\nmax_consecutive_env_failures = 0"))
+            .unwrap_err();
+        assert!(e.contains("`max_consecutive_env_failures` must be > 0"), "{e}");
+        let e = TrainConfig::from_toml(&format!("{MINIMAL}\nmax_consecutive_env_failures = -1"))
+            .unwrap_err();
+        assert!(e.contains("max_consecutive_env_failures"), "{e}");
         let bc = MINIMAL.replace("\"dgn\"", "\"bc\"");
         let e = TrainConfig::from_toml(&format!("{bc}\n[bc]\nepochs = 0")).unwrap_err();
         assert!(e.contains("`bc.epochs` must be > 0"), "{e}");

@@ -9,20 +9,79 @@ pub struct Step {
     pub reward: f32,
     /// The episode ended inside the MDP (e.g. success with termination on): do not bootstrap.
     pub terminated: bool,
-    /// The episode was cut off from outside (horizon, unstable simulation): bootstrap.
+    /// The episode was cut off from outside (the horizon): bootstrap.
     pub truncated: bool,
     /// Task success after this step.
     pub success: bool,
 }
 
+/// What went wrong, for logs and messages; the training loop treats an error by the method
+/// that returned it, not by its kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EnvErrorKind {
+    /// A reset could not produce a start state (e.g. no valid object placement).
+    Reset,
+    /// The simulation diverged (MuJoCo's instability flag, NaNs, a full contact buffer).
+    Unstable,
+    /// The simulator failed a step for another reason.
+    Step,
+}
+
+/// An environment failure: the episode (or the start state) cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EnvError {
+    pub kind: EnvErrorKind,
+    pub message: String,
+}
+
+impl EnvError {
+    pub fn new(kind: EnvErrorKind, message: impl Into<String>) -> EnvError {
+        EnvError { kind, message: message.into() }
+    }
+    pub fn reset(message: impl Into<String>) -> EnvError {
+        EnvError::new(EnvErrorKind::Reset, message)
+    }
+    pub fn unstable(message: impl Into<String>) -> EnvError {
+        EnvError::new(EnvErrorKind::Unstable, message)
+    }
+    pub fn step(message: impl Into<String>) -> EnvError {
+        EnvError::new(EnvErrorKind::Step, message)
+    }
+}
+
+impl std::fmt::Display for EnvError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let what = match self.kind {
+            EnvErrorKind::Reset => "reset failed",
+            EnvErrorKind::Unstable => "unstable simulation",
+            EnvErrorKind::Step => "step failed",
+        };
+        write!(f, "{what}: {}", self.message)
+    }
+}
+
+impl std::error::Error for EnvError {}
+
 /// A continuous-control episodic environment with actions in `[-1, 1]^action_dim`.
+///
+/// Errors are part of the protocol, so a long run can survive a rare bad start state or a
+/// diverging simulation, and stop (keeping its last checkpoint) when they stop being rare: the
+/// training loop counts them in `train.csv` and aborts after
+/// [`max_consecutive_env_failures`](crate::TrainConfig::max_consecutive_env_failures) in a row.
 pub trait Env {
     fn obs_dim(&self) -> usize;
     fn action_dim(&self) -> usize;
     /// Starts a new episode from a seeded random initial state and returns its observation.
-    fn reset(&mut self, seed: u64) -> Vec<f32>;
+    ///
+    /// `Err`: no episode starts from this seed. The caller may retry with another seed (the
+    /// training loop draws it deterministically from the failed one, see
+    /// [`crate::rng::retry_seed`]).
+    fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError>;
     /// Applies one action. Callers must not step a finished episode without a reset.
-    fn step(&mut self, action: &[f32]) -> Step;
+    ///
+    /// `Err`: the episode cannot continue (the simulation diverged or failed). The step yields
+    /// no transition; the episode ends there and the next call must be a reset.
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError>;
 }
 
 #[cfg(test)]
@@ -42,38 +101,48 @@ mod tests {
         fn action_dim(&self) -> usize {
             1
         }
-        fn reset(&mut self, seed: u64) -> Vec<f32> {
+        fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
             self.x = (seed % 3) as f32 * 0.1;
             self.t = 0;
-            vec![self.x]
+            Ok(vec![self.x])
         }
-        fn step(&mut self, a: &[f32]) -> Step {
+        fn step(&mut self, a: &[f32]) -> Result<Step, EnvError> {
             self.x += 0.25 * a[0].clamp(-1.0, 1.0);
             self.t += 1;
             let success = self.x > 1.0;
-            Step {
+            Ok(Step {
                 obs: vec![self.x],
                 reward: success as u8 as f32,
                 terminated: success,
                 truncated: self.t >= 10,
                 success,
-            }
+            })
         }
     }
 
     #[test]
     fn a_toy_env_runs_an_episode_through_the_trait() {
         let mut env: Box<dyn Env> = Box::new(Line { x: 0.0, t: 0 });
-        assert_eq!(env.reset(1), vec![0.1]);
+        assert_eq!(env.reset(1), Ok(vec![0.1]));
         let mut steps = 0;
         let last = loop {
             steps += 1;
-            let s = env.step(&[1.0]);
+            let s = env.step(&[1.0]).unwrap();
             if s.terminated || s.truncated {
                 break s;
             }
         };
         assert!(last.success && last.terminated && last.reward == 1.0);
         assert_eq!(steps, 4); // 0.1 + 4 × 0.25 = 1.1 > 1
+    }
+
+    #[test]
+    fn env_errors_say_what_failed() {
+        assert_eq!(EnvError::reset("seed 3").to_string(), "reset failed: seed 3");
+        assert_eq!(
+            EnvError::unstable("NaN in qacc").to_string(),
+            "unstable simulation: NaN in qacc"
+        );
+        assert_eq!(EnvError::step("bad action").kind, EnvErrorKind::Step);
     }
 }

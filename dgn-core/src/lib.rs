@@ -94,7 +94,7 @@ pub mod trajectory;
 /// The burn version the nets are built with, for callers that touch modules or devices.
 pub use burn;
 pub use config::{Algo, TrainConfig};
-pub use env::{Env, Step};
+pub use env::{Env, EnvError, EnvErrorKind, Step};
 pub use mvn::MultivariateNormal;
 pub use nets::Preset;
 pub use trajectory::Trajectory;

@@ -29,6 +29,9 @@ pub enum Stream {
     /// Minibatches and dropout of pretraining: BC epochs, RFT's actor pretraining, IQL's offline
     /// updates (counter: gradient step).
     Pretrain = 9,
+    /// Reset seeds that replace a failed one (keyed by the failed episode's first seed; counter:
+    /// attempt), see [`retry_seed`].
+    ResetRetry = 10,
 }
 
 /// SplitMix64's finaliser: a bijective 64-bit mix with full avalanche.
@@ -42,6 +45,13 @@ pub fn mix64(mut z: u64) -> u64 {
 /// A 64-bit seed for `(seed, stream, counter)`.
 pub fn stream_seed(seed: u64, stream: Stream, counter: u64) -> u64 {
     mix64(mix64(mix64(seed) ^ stream as u64) ^ counter)
+}
+
+/// The reset seed of retry `attempt` (1, 2, …) of an episode whose first reset seed `first`
+/// failed. It depends on nothing else, so a retried evaluation episode is the same for every
+/// run seed and thread count, and a retried training episode the same after a resume.
+pub fn retry_seed(first: u64, attempt: u64) -> u64 {
+    stream_seed(first, Stream::ResetRetry, attempt)
 }
 
 /// A generator for `(seed, stream, counter)`.

@@ -4,12 +4,13 @@
 use burn::tensor::Device;
 use rand::{Rng, RngExt};
 
-use crate::env::Env;
+use crate::env::{Env, EnvError};
 use crate::ibrl::IbrlChoice;
 use crate::nets::{Actor, CriticEnsemble, GaussianActor};
-use crate::rng::{stream_rng, Stream};
+use crate::rng::{retry_seed, stream_rng, Stream};
 use crate::td3::ACTION_LIMIT;
 use crate::tensors::{host, matrix, min_rows};
+use crate::train::TrainError;
 use crate::trajectory::Trajectory;
 
 /// Evaluation reset seeds are `EVAL_SEED_BASE + round · episodes + i`, the same for every run
@@ -84,28 +85,76 @@ pub fn min_q_module(
     min_rows(&q, n)
 }
 
-/// One episode of `policy` from reset seed `seed`: `(return, success, length)`.
+/// Resets `env` for an episode whose reset seed is `seed`. Each failure goes to `failed`: `Ok`
+/// retries from [`retry_seed`]`(seed, attempt)`, `Err` gives up with that error.
+pub fn reset_retrying<E: Env, X>(
+    env: &mut E,
+    seed: u64,
+    mut failed: impl FnMut(EnvError) -> Result<(), X>,
+) -> Result<Vec<f32>, X> {
+    let mut attempt = 0;
+    loop {
+        let s = if attempt == 0 { seed } else { retry_seed(seed, attempt) };
+        match env.reset(s) {
+            Ok(obs) => return Ok(obs),
+            Err(e) => failed(e)?,
+        }
+        attempt += 1;
+    }
+}
+
+/// One evaluation episode: what it scored and the env errors it met.
+#[derive(Debug, Clone, Default)]
+pub struct EpisodeResult {
+    pub ret: f64,
+    pub success: bool,
+    /// Env steps, a failed one included.
+    pub length: usize,
+    /// The failed resets before the episode started (`max_resets` of them if it never did).
+    pub reset_errors: Vec<EnvError>,
+    /// The step error that ended the episode.
+    pub step_error: Option<EnvError>,
+}
+
+/// One episode of `policy` from reset seed `seed`, giving up after `max_resets` failed resets.
+/// An episode that a step error ends is a failure with what it scored until then.
 pub fn run_episode<E: Env>(
     env: &mut E,
     policy: &EvalPolicy,
     device: &Device,
-    seed: u64,
+    (seed, max_resets): (u64, u64),
     horizon: usize,
     rng: &mut impl Rng,
-) -> (f64, bool, usize) {
-    let mut obs = env.reset(seed);
-    let (mut ret, mut success) = (0.0, false);
-    for t in 0..horizon {
+) -> EpisodeResult {
+    let mut r = EpisodeResult::default();
+    let reset = reset_retrying(env, seed, |e| {
+        r.reset_errors.push(e);
+        if r.reset_errors.len() as u64 >= max_resets {
+            Err(())
+        } else {
+            Ok(())
+        }
+    });
+    let Ok(mut obs) = reset else { return r };
+    for _ in 0..horizon {
         let a = policy.act(&obs, device, rng);
-        let s = env.step(&a);
-        ret += s.reward as f64;
-        success |= s.success;
-        obs = s.obs;
-        if s.terminated || s.truncated {
-            return (ret, success, t + 1);
+        r.length += 1;
+        match env.step(&a) {
+            Ok(s) => {
+                r.ret += s.reward as f64;
+                r.success |= s.success;
+                obs = s.obs;
+                if s.terminated || s.truncated {
+                    break;
+                }
+            }
+            Err(e) => {
+                r.step_error = Some(e);
+                break;
+            }
         }
     }
-    (ret, success, horizon)
+    r
 }
 
 /// One row of `eval.csv`.
@@ -116,27 +165,39 @@ pub struct EvalRow {
     pub mean_return: f64,
     pub episodes: usize,
     pub mean_length: f64,
+    /// Failed resets plus episodes that a step error ended (each such episode is a failure).
+    pub env_errors: u64,
 }
 
-/// `episodes` episodes of `policy` spread over up to `workers` threads (environments made on
-/// demand into `envs`). Episode `i` of evaluation `round` resets from seed
+/// How an evaluation round runs.
+#[derive(Debug, Clone, Copy)]
+pub struct EvalSettings {
+    /// Threads (each with its own env); at most one per episode.
+    pub workers: usize,
+    pub episodes: usize,
+    pub horizon: usize,
+    /// The round fails once this many env errors come in a row, in episode order (as
+    /// `max_consecutive_env_failures` in training; a clean episode ends a streak).
+    pub max_env_failures: u64,
+}
+
+/// `s.episodes` episodes of `policy` spread over up to `s.workers` threads (environments made
+/// on demand into `envs`). Episode `i` of evaluation `round` resets from seed
 /// `EVAL_SEED_BASE + round·episodes + i` and draws IBRL's choices from stream `Eval` with
-/// the same counter, so the result does not depend on the thread count.
+/// the same counter, so the result, env errors included, does not depend on the thread count.
 pub fn evaluate<F: EnvFactory>(
     factory: &F,
     envs: &mut Vec<F::Env>,
     policy: &EvalPolicy,
-    workers: usize,
-    episodes: usize,
-    horizon: usize,
+    s: &EvalSettings,
     (run_seed, round, step): (u64, u64, u64),
-) -> Result<EvalRow, String> {
-    let n = episodes;
-    let workers = workers.clamp(1, n.max(1));
+) -> Result<EvalRow, TrainError> {
+    let (n, horizon, bound) = (s.episodes, s.horizon, s.max_env_failures);
+    let workers = s.workers.clamp(1, n.max(1));
     while envs.len() < workers {
-        envs.push(factory.make()?);
+        envs.push(factory.make().map_err(TrainError::Env)?);
     }
-    let mut results = vec![(0.0f64, false, 0usize); n];
+    let mut results = vec![EpisodeResult::default(); n];
     std::thread::scope(|s| {
         let handles: Vec<_> = envs
             .iter_mut()
@@ -151,17 +212,8 @@ pub fn evaluate<F: EnvFactory>(
                         .map(|i| {
                             let k = round * n as u64 + i as u64;
                             let mut rng = stream_rng(run_seed, Stream::Eval, k);
-                            (
-                                i,
-                                run_episode(
-                                    env,
-                                    &policy,
-                                    &plain,
-                                    EVAL_SEED_BASE + k,
-                                    horizon,
-                                    &mut rng,
-                                ),
-                            )
+                            let seed = (EVAL_SEED_BASE + k, bound);
+                            (i, run_episode(env, &policy, &plain, seed, horizon, &mut rng))
                         })
                         .collect::<Vec<_>>()
                 })
@@ -173,13 +225,31 @@ pub fn evaluate<F: EnvFactory>(
             }
         }
     });
+    let (mut streak, mut env_errors) = (0u64, 0u64);
+    for (i, r) in results.iter().enumerate() {
+        for e in r.reset_errors.iter().chain(&r.step_error) {
+            env_errors += 1;
+            streak += 1;
+            if streak >= bound {
+                return Err(TrainError::EnvFailures {
+                    count: streak,
+                    during: format!("evaluation episode {i} at step {step}"),
+                    last: e.clone(),
+                });
+            }
+        }
+        if r.step_error.is_none() {
+            streak = 0;
+        }
+    }
     let nf = n.max(1) as f64;
     Ok(EvalRow {
         step,
-        success_rate: results.iter().filter(|r| r.1).count() as f64 / nf,
-        mean_return: results.iter().map(|r| r.0).sum::<f64>() / nf,
+        success_rate: results.iter().filter(|r| r.success).count() as f64 / nf,
+        mean_return: results.iter().map(|r| r.ret).sum::<f64>() / nf,
         episodes: n,
-        mean_length: results.iter().map(|r| r.2 as f64).sum::<f64>() / nf,
+        mean_length: results.iter().map(|r| r.length as f64).sum::<f64>() / nf,
+        env_errors,
     })
 }
 
@@ -191,25 +261,31 @@ pub enum WarmupPolicy {
     Policy(EvalPolicy),
 }
 
-/// Warm-up episode `k` of a run: reset seed and actions from the `WarmUp*` streams.
-pub fn warmup_episode<E: Env>(
+/// Warm-up episode `k` of a run: reset seed and actions from the `WarmUp*` streams, failed
+/// resets handled by `reset_failed` as in [`reset_retrying`]. Returns the transitions before a
+/// failed step, if one ended the episode, and that step's error.
+pub fn warmup_episode<E: Env, X>(
     env: &mut E,
     policy: &WarmupPolicy,
-    run_seed: u64,
-    k: u64,
+    (run_seed, k): (u64, u64),
     horizon: usize,
-) -> Trajectory {
+    reset_failed: impl FnMut(EnvError) -> Result<(), X>,
+) -> Result<(Trajectory, Option<EnvError>), X> {
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     let mut rng = stream_rng(run_seed, Stream::WarmUp, k);
     let plain = Device::flex();
-    let mut obs = env.reset(crate::rng::stream_seed(run_seed, Stream::WarmUpReset, k));
+    let seed = crate::rng::stream_seed(run_seed, Stream::WarmUpReset, k);
+    let mut obs = reset_retrying(env, seed, reset_failed)?;
     let mut traj = Trajectory::new(obs_dim, action_dim);
     for _ in 0..horizon {
         let a: Vec<f32> = match policy {
             WarmupPolicy::Uniform => (0..action_dim).map(|_| rng.random_range(-1.0..1.0)).collect(),
             WarmupPolicy::Policy(p) => p.act(&obs, &plain, &mut rng),
         };
-        let s = env.step(&a);
+        let s = match env.step(&a) {
+            Ok(s) => s,
+            Err(e) => return Ok((traj, Some(e))),
+        };
         traj.push(&obs, &a, s.reward);
         traj.success |= s.success;
         obs = s.obs;
@@ -217,5 +293,5 @@ pub fn warmup_episode<E: Env>(
             break;
         }
     }
-    traj
+    Ok((traj, None))
 }

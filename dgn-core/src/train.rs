@@ -11,6 +11,13 @@
 //!    step; store finished episodes; update every `update_every` steps; log; checkpoint.
 //! 5. Write `DONE`: the run reached `steps` (sweeps skip such runs).
 //!
+//! Env errors ([`crate::env::EnvError`]): a failed reset is retried from a seed drawn from the
+//! failed one ([`crate::rng::retry_seed`]); a failed step ends its episode, which keeps the
+//! transitions before it. Both are counted (`train.csv`'s `unstable_episodes` and
+//! `failed_resets`, `eval.csv`'s `env_errors`). `max_consecutive_env_failures` of them in a row
+//! stop the run with [`TrainError::EnvFailures`], with no checkpoint or `DONE` at that point,
+//! so a resume continues from the last checkpoint.
+//!
 //! All randomness is counter-based ([`crate::rng`]), so a resumed run needs only the counters.
 //! `algo = "bc"` runs [`behaviour_cloning`] alone.
 //!
@@ -31,10 +38,10 @@ use burn::tensor::Device;
 
 use crate::agent::{Agent, AgentStats, Batches};
 use crate::bc::{BcLearner, BcSelect, DemoPairs};
-use crate::checkpoint::{self, Counters};
+use crate::checkpoint::{self, Counters, EnvFailures};
 use crate::config::{Algo, TrainConfig};
 use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
-use crate::env::Env;
+use crate::env::{Env, EnvError};
 use crate::exploration::{Exploration, NoiseUsed};
 use crate::ibrl::IbrlChoice;
 use crate::iql::IqlAgent;
@@ -46,8 +53,8 @@ use crate::td3::{Bootstrap, Td3Agent, UpdateStats};
 use crate::tensorboard::EventWriter;
 use crate::trajectory::Trajectory;
 
-pub use crate::rollout::{evaluate, EnvFactory, EvalPolicy, EvalRow, EVAL_SEED_BASE};
-use crate::rollout::{warmup_episode, WarmupPolicy};
+pub use crate::rollout::{evaluate, EnvFactory, EvalPolicy, EvalRow, EvalSettings, EVAL_SEED_BASE};
+use crate::rollout::{reset_retrying, warmup_episode, WarmupPolicy};
 
 /// Errors of a run, each naming what failed.
 #[derive(Debug, thiserror::Error)]
@@ -62,6 +69,31 @@ pub enum TrainError {
     Io { path: PathBuf, msg: String },
     #[error("checkpoint {path}: {msg}")]
     Checkpoint { path: PathBuf, msg: String },
+    /// `count` (= `max_consecutive_env_failures`) env failures in a row; `last` is the last.
+    #[error(
+        "the environment failed {count} times in a row, reaching max_consecutive_env_failures \
+         = {count}; the last failure, in {during}: {last}. No checkpoint or DONE was written for \
+         this point: resuming continues from the last checkpoint"
+    )]
+    EnvFailures { count: u64, during: String, last: EnvError },
+}
+
+impl EnvFailures {
+    /// Counts a failure; `Err` once `bound` come in a row.
+    fn failed(
+        &mut self,
+        bound: u64,
+        e: EnvError,
+        during: String,
+        observer: &mut dyn Observer,
+    ) -> Result<(), TrainError> {
+        self.streak += 1;
+        observer.env_error(&during, &e);
+        if self.streak >= bound {
+            return Err(TrainError::EnvFailures { count: self.streak, during, last: e });
+        }
+        Ok(())
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
@@ -86,10 +118,18 @@ pub struct EpisodeRow {
     pub refit: Option<RefitStats>,
     /// IBRL: the share of the episode's actions that came from the BC policy.
     pub bc_share: Option<f64>,
+    /// The run's env failures so far (this episode's included).
+    pub env_failures: EnvFailures,
     pub wall_s: f64,
 }
 
 pub const TRAIN_CSV_HEADER: &str = "episode,step,length,return,success,noise,recent_success,\
+critic_loss,actor_loss,q_mean,dgn_nll,sigma_diag_mean,delta_sq_mean,bc_share,rft_ratio,v_loss,\
+unstable_episodes,failed_resets,wall_s";
+
+/// `train.csv`'s header before the env-failure counts, which a resumed run upgrades (see
+/// [`CsvLog::open`]).
+const TRAIN_CSV_HEADER_V2: &str = "episode,step,length,return,success,noise,recent_success,\
 critic_loss,actor_loss,q_mean,dgn_nll,sigma_diag_mean,delta_sq_mean,bc_share,rft_ratio,v_loss,\
 wall_s";
 
@@ -98,7 +138,7 @@ impl EpisodeRow {
         let opt = |v: Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
         let (u, r) = (self.updates, self.refit);
         format!(
-            "{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{:.1}",
+            "{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{:.1}",
             self.episode,
             self.step,
             self.length,
@@ -115,29 +155,34 @@ impl EpisodeRow {
             opt(self.bc_share),
             opt(u.and_then(|u| u.rft_ratio)),
             opt(u.and_then(|u| u.v_loss)),
+            self.env_failures.unstable_episodes,
+            self.env_failures.failed_resets,
             self.wall_s,
         )
     }
 }
 
-pub const EVAL_CSV_HEADER: &str = "step,success_rate,mean_return,episodes,mean_length";
+pub const EVAL_CSV_HEADER: &str = "step,success_rate,mean_return,episodes,mean_length,env_errors";
+
+/// The evaluation CSVs' header before `env_errors`, which a resumed run upgrades.
+const EVAL_CSV_HEADER_V2: &str = "step,success_rate,mean_return,episodes,mean_length";
 
 /// The `train.csv` columns a run also writes to TensorBoard, as `train/<column>` at the row's
 /// `step`. Every CSV of a run goes into its events file this way, under these stable tags:
 ///
 /// | tags | from | step |
 /// |---|---|---|
-/// | `train/return`, `train/success`, `train/length`, `train/recent_success`, `train/critic_loss`, `train/actor_loss`, `train/q_mean`, `train/dgn_nll`, `train/sigma_diag_mean`, `train/delta_sq_mean`, `train/bc_share`, `train/rft_ratio`, `train/v_loss` | `train.csv` | env steps at the episode's end |
-/// | `eval/success_rate`, `eval/mean_return`, `eval/mean_length` ([`TB_EVAL_COLUMNS`]) | `eval.csv` | env steps |
-/// | `eval_greedy/…`, the same three | IBRL's `eval_greedy.csv` | env steps |
-/// | `pretrain/…`, the same three | RFT's `pretrain.csv` | gradient steps |
-/// | `bc/…`, the same three | a BC run's `eval.csv` (IBRL's `bc/` too) | gradient steps |
+/// | `train/return`, `train/success`, `train/length`, `train/recent_success`, `train/critic_loss`, `train/actor_loss`, `train/q_mean`, `train/dgn_nll`, `train/sigma_diag_mean`, `train/delta_sq_mean`, `train/bc_share`, `train/rft_ratio`, `train/v_loss`, `train/unstable_episodes`, `train/failed_resets` | `train.csv` | env steps at the episode's end |
+/// | `eval/success_rate`, `eval/mean_return`, `eval/mean_length`, `eval/env_errors` ([`TB_EVAL_COLUMNS`]) | `eval.csv` | env steps |
+/// | `eval_greedy/…`, the same four | IBRL's `eval_greedy.csv` | env steps |
+/// | `pretrain/…`, the same four | RFT's `pretrain.csv` | gradient steps |
+/// | `bc/…`, the same four | a BC run's `eval.csv` (IBRL's `bc/` too) | gradient steps |
 ///
 /// A field the CSV leaves empty (a statistic the method lacks, or none yet: before the first
 /// update or refit) writes no scalar. The values are the CSV's, as f32, so TensorBoard shows
 /// what the CSVs hold, and a resumed run can write again, from its CSVs, the kept rows that its
 /// `SessionLog.START` at the checkpoint's step hides (see [`crate::tensorboard`]).
-pub const TB_TRAIN_COLUMNS: [&str; 13] = [
+pub const TB_TRAIN_COLUMNS: [&str; 15] = [
     "return",
     "success",
     "length",
@@ -151,15 +196,17 @@ pub const TB_TRAIN_COLUMNS: [&str; 13] = [
     "bc_share",
     "rft_ratio",
     "v_loss",
+    "unstable_episodes",
+    "failed_resets",
 ];
 
 /// The evaluation CSVs' columns written to TensorBoard (see [`TB_TRAIN_COLUMNS`]).
-pub const TB_EVAL_COLUMNS: [&str; 3] = ["success_rate", "mean_return", "mean_length"];
+pub const TB_EVAL_COLUMNS: [&str; 4] = ["success_rate", "mean_return", "mean_length", "env_errors"];
 
 fn eval_csv(r: &EvalRow) -> String {
     format!(
-        "{},{:.4},{:.4},{},{:.1}",
-        r.step, r.success_rate, r.mean_return, r.episodes, r.mean_length
+        "{},{:.4},{:.4},{},{:.1},{}",
+        r.step, r.success_rate, r.mean_return, r.episodes, r.mean_length, r.env_errors
     )
 }
 
@@ -176,6 +223,10 @@ pub trait Observer {
     fn eval(&mut self, row: &EvalRow) {}
     fn refit(&mut self, step: u64, stats: &RefitStats) {}
     fn checkpoint(&mut self, step: u64, dir: &Path) {}
+    /// A failed reset or step of a warm-up or training episode (`during` names which); it is
+    /// counted, and the run goes on unless it completes `max_consecutive_env_failures` in a row.
+    /// Evaluations count theirs in [`EvalRow::env_errors`].
+    fn env_error(&mut self, during: &str, error: &EnvError) {}
 }
 
 /// Reports nothing.
@@ -216,7 +267,7 @@ pub fn train<F: EnvFactory>(
     observer.started(cfg, run.c.step);
     if !run.resumed {
         run.pretrain(observer)?; // 2.
-        run.warm_up(observer); // 3.
+        run.warm_up(observer)?; // 3.
     }
     // 4.
     loop {
@@ -225,11 +276,16 @@ pub fn train<F: EnvFactory>(
             break;
         }
         run.refit_if_due(observer);
-        let action = run.act();
+        let action = run.act(observer)?;
         let finished = run.step_and_store(&action);
         run.update_if_due();
-        if let Some(episode) = finished {
+        if let Some(mut episode) = finished {
+            let error = episode.error.take();
             run.log_episode(episode, observer)?;
+            if let Some((e, during)) = error {
+                // After the row that counts it, so a stopped run's train.csv shows it.
+                run.c.env_failures.failed(cfg.max_consecutive_env_failures, e, during, observer)?;
+            }
             run.checkpoint_if_due(observer)?;
         }
     }
@@ -244,6 +300,8 @@ struct Finished {
     length: usize,
     ret: f64,
     bc_share: Option<f64>,
+    /// The step error that ended the episode, and which episode it was.
+    error: Option<(EnvError, String)>,
 }
 
 /// The episode in progress.
@@ -440,19 +498,33 @@ impl<'a, F: EnvFactory> Run<'a, F> {
     }
 
     /// 3. Warm-up episodes into the replay (skipped when resuming: checkpoints come later).
-    fn warm_up(&mut self, observer: &mut dyn Observer) {
-        let n = self.cfg.warmup_episodes;
+    fn warm_up(&mut self, observer: &mut dyn Observer) -> Result<(), TrainError> {
+        let (n, bound) = (self.cfg.warmup_episodes, self.cfg.max_consecutive_env_failures);
         for k in 0..n {
-            let t = warmup_episode(
+            let f = &mut self.c.env_failures;
+            let (traj, error) = warmup_episode(
                 &mut self.env,
                 &self.warmup,
-                self.cfg.seed,
-                k as u64,
+                (self.cfg.seed, k as u64),
                 self.cfg.horizon,
-            );
-            self.replay.add(t);
+                |e| {
+                    f.failed_resets += 1;
+                    f.failed(bound, e, format!("the reset of warm-up episode {k}"), observer)
+                },
+            )?;
+            if !traj.is_empty() {
+                self.replay.add(traj);
+            }
+            match error {
+                Some(e) => {
+                    f.unstable_episodes += 1;
+                    f.failed(bound, e, format!("warm-up episode {k}"), observer)?;
+                }
+                None => f.streak = 0,
+            }
             observer.warmup(k + 1, n);
         }
+        Ok(())
     }
 
     /// Evaluates at step 0, every `eval_every` steps and at the end (once per step).
@@ -495,43 +567,67 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         }
     }
 
-    /// Eq. 1 / 3: the exploration action at the current state.
-    fn act(&mut self) -> Vec<f32> {
+    /// Eq. 1 / 3: the exploration action at the current state, after starting an episode if
+    /// none is in progress. `Err`: resets failed `max_consecutive_env_failures` times in a row.
+    fn act(&mut self, observer: &mut dyn Observer) -> Result<Vec<f32>, TrainError> {
         let seed = self.cfg.seed;
-        let env = &mut self.env;
-        let ep = self.episode.get_or_insert_with(|| {
-            let reset = stream_seed(seed, Stream::TrainEpisode, self.c.episode);
-            let obs = env.reset(reset);
-            let traj = Trajectory::new(obs.len(), env.action_dim());
-            Episode { obs, traj, ret: 0.0, bc_actions: 0, last_source: NoiseUsed::Gaussian }
-        });
+        if self.episode.is_none() {
+            let (k, bound) = (self.c.episode, self.cfg.max_consecutive_env_failures);
+            let f = &mut self.c.env_failures;
+            let obs =
+                reset_retrying(&mut self.env, stream_seed(seed, Stream::TrainEpisode, k), |e| {
+                    f.failed_resets += 1;
+                    f.failed(bound, e, format!("the reset of training episode {k}"), observer)
+                })?;
+            let traj = Trajectory::new(obs.len(), self.env.action_dim());
+            self.episode = Some(Episode {
+                obs,
+                traj,
+                ret: 0.0,
+                bc_actions: 0,
+                last_source: NoiseUsed::Gaussian,
+            });
+        }
+        let ep = self.episode.as_mut().expect("an episode in progress");
         let mut rng = stream_rng(seed, Stream::Exploration, self.c.step);
         let (a, source) = self.exploration.act(&mut self.agent, &ep.obs, &self.c.shutoff, &mut rng);
         ep.bc_actions += (source == NoiseUsed::IbrlBc) as usize;
         ep.last_source = source;
-        a
+        Ok(a)
     }
 
     /// Steps the env; a finished episode goes into the replay (before this step's update, as
-    /// in the official loop).
+    /// in the official loop). A failed step counts as an env step but yields no transition; it
+    /// ends the episode, whose earlier transitions are kept.
     fn step_and_store(&mut self, action: &[f32]) -> Option<Finished> {
         let ep = self.episode.as_mut().expect("an episode in progress");
-        let s = self.env.step(action);
-        ep.traj.push(&ep.obs, action, s.reward);
-        ep.traj.success |= s.success;
-        ep.ret += s.reward as f64;
-        ep.obs = s.obs;
         self.c.step += 1;
-        if !(s.terminated || s.truncated || ep.traj.len() >= self.cfg.horizon) {
-            return None;
-        }
+        let error = match self.env.step(action) {
+            Ok(s) => {
+                ep.traj.push(&ep.obs, action, s.reward);
+                ep.traj.success |= s.success;
+                ep.ret += s.reward as f64;
+                ep.obs = s.obs;
+                if !(s.terminated || s.truncated || ep.traj.len() >= self.cfg.horizon) {
+                    return None;
+                }
+                None
+            }
+            Err(e) => Some((e, format!("training episode {}", self.c.episode))),
+        };
         let ep = self.episode.take().expect("an episode in progress");
-        let (success, length) = (ep.traj.success, ep.traj.len());
-        self.replay.add(ep.traj);
+        let (success, length) = (ep.traj.success, ep.traj.len() + error.is_some() as usize);
+        if !ep.traj.is_empty() {
+            self.replay.add(ep.traj);
+        }
         self.c.shutoff.record(success);
+        match error {
+            Some(_) => self.c.env_failures.unstable_episodes += 1,
+            None => self.c.env_failures.streak = 0,
+        }
         let ibrl = matches!(self.exploration, Exploration::Ibrl { .. });
         let bc_share = ibrl.then(|| ep.bc_actions as f64 / length.max(1) as f64);
-        Some(Finished { noise: ep.last_source, success, length, ret: ep.ret, bc_share })
+        Some(Finished { noise: ep.last_source, success, length, ret: ep.ret, bc_share, error })
     }
 
     /// One update call every `update_every` env steps.
@@ -580,6 +676,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             updates,
             refit: self.c.last_refit,
             bc_share: f.bc_share,
+            env_failures: self.c.env_failures,
             wall_s: self.wall(),
         };
         self.c.episode += 1;
@@ -622,10 +719,13 @@ fn eval_round<F: EnvFactory>(
     round: u64,
     step: u64,
 ) -> Result<EvalRow, TrainError> {
-    let workers = crate::threads(cfg.threads);
-    let (episodes, horizon) = (cfg.eval_episodes, cfg.horizon);
-    evaluate(factory, envs, policy, workers, episodes, horizon, (cfg.seed, round, step))
-        .map_err(TrainError::Env)
+    let settings = EvalSettings {
+        workers: crate::threads(cfg.threads),
+        episodes: cfg.eval_episodes,
+        horizon: cfg.horizon,
+        max_env_failures: cfg.max_consecutive_env_failures,
+    };
+    evaluate(factory, envs, policy, &settings, (cfg.seed, round, step))
 }
 
 /// The counters of a run that has not taken a step.
@@ -641,6 +741,7 @@ fn fresh_counters(cfg: &TrainConfig) -> Counters {
         wall_s: 0.0,
         train_rows: 0,
         eval_rows: 0,
+        env_failures: EnvFailures::default(),
     }
 }
 
@@ -771,18 +872,15 @@ pub fn behaviour_cloning<F: EnvFactory>(
             }
         }
         let policy = learner.policy(&plain);
-        let workers = crate::threads(cfg.threads);
+        let settings = EvalSettings {
+            workers: crate::threads(cfg.threads),
+            episodes: bc.eval_episodes,
+            horizon: cfg.horizon,
+            max_env_failures: cfg.max_consecutive_env_failures,
+        };
         let step = ((epoch + 1) * bc.epoch_len) as u64;
-        let row = evaluate(
-            factory,
-            &mut envs,
-            &EvalPolicy::Mean(policy.clone()),
-            workers,
-            bc.eval_episodes,
-            cfg.horizon,
-            (cfg.seed, epoch as u64, step),
-        )
-        .map_err(TrainError::Env)?;
+        let mean = EvalPolicy::Mean(policy.clone());
+        let row = evaluate(factory, &mut envs, &mean, &settings, (cfg.seed, epoch as u64, step))?;
         log.append(&eval_csv(&row), &mut tb)?;
         observer.pretrain_eval("bc", &row);
         let save = |file: &Path| {
@@ -848,6 +946,26 @@ fn ibrl_bc_policy<F: EnvFactory>(
 
 // ---- logs ---------------------------------------------------------------------------------------
 
+/// Older CSV layouts that a resumed run rewrites to the current one: `(header, older header,
+/// the older row in the current layout)`. Fields the older run did not log stay empty.
+#[allow(clippy::type_complexity)]
+const CSV_UPGRADES: [(&str, &str, fn(&str) -> String); 2] = [
+    (TRAIN_CSV_HEADER, TRAIN_CSV_HEADER_V2, train_row_from_v2),
+    (EVAL_CSV_HEADER, EVAL_CSV_HEADER_V2, eval_row_from_v2),
+];
+
+/// Empty `unstable_episodes,failed_resets` before the last field (`wall_s`).
+fn train_row_from_v2(line: &str) -> String {
+    match line.rsplit_once(',') {
+        Some((head, wall)) => format!("{head},,,{wall}"),
+        None => line.to_string(),
+    }
+}
+
+fn eval_row_from_v2(line: &str) -> String {
+    format!("{line},")
+}
+
 /// An append-only CSV whose rows beyond a checkpoint are dropped on resume; each row also goes
 /// to the run's events file.
 struct CsvLog {
@@ -872,14 +990,19 @@ impl CsvLog {
             let f = File::open(path).map_err(io_err(path))?;
             let old: Vec<String> =
                 BufReader::new(f).lines().collect::<Result<_, _>>().map_err(io_err(path))?;
-            if old.first().map(String::as_str) != Some(header) || old.len() < keep_rows as usize + 1
-            {
+            let found = old.first().map(String::as_str);
+            let upgrade = CSV_UPGRADES
+                .iter()
+                .find(|(new, older, _)| *new == header && found == Some(*older))
+                .map(|u| u.2);
+            if (found != Some(header) && upgrade.is_none()) || old.len() < keep_rows as usize + 1 {
                 return Err(TrainError::Io {
                     path: path.to_path_buf(),
                     msg: format!("expected header {header:?} and ≥ {keep_rows} rows to resume"),
                 });
             }
-            lines.extend(old[1..=keep_rows as usize].iter().cloned());
+            let kept = old[1..=keep_rows as usize].iter();
+            lines.extend(kept.map(|l| upgrade.map_or_else(|| l.clone(), |u| u(l))));
         }
         let tmp = path.with_extension("csv.tmp");
         fs::write(&tmp, lines.join("\n") + "\n").map_err(io_err(&tmp))?;
@@ -981,5 +1104,7 @@ pub fn parse_eval_row(line: &str) -> Option<EvalRow> {
         mean_return: f.get(2)?.parse().ok()?,
         episodes: f.get(3)?.parse().ok()?,
         mean_length: f.get(4)?.parse().ok()?,
+        // Empty in rows upgraded from before the column.
+        env_errors: f.get(5).and_then(|e| e.parse().ok()).unwrap_or(0),
     })
 }

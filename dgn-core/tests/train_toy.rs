@@ -5,13 +5,17 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::atomic::{AtomicU64, AtomicU8, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use dgn_core::replay::EpisodeReplay;
 use dgn_core::tensorboard::{read_events, Event, SESSION_START};
 use dgn_core::train::{
-    train, Silent, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
+    train, Observer, Silent, TrainError, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS,
+    TRAIN_CSV_HEADER,
 };
-use dgn_core::{Env, Step, TrainConfig, Trajectory};
+use dgn_core::{Env, EnvError, Step, TrainConfig, Trajectory};
 
 /// Reach a random goal in the plane: state `[x, y, gx, gy]`, action = velocity / 0.1, success
 /// within 0.1 of the goal, 30 steps.
@@ -40,14 +44,14 @@ impl Env for Reach {
     fn action_dim(&self) -> usize {
         2
     }
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
+    fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
         let u = |k: u64| (dgn_core::rng::mix64(seed ^ k) % 10_000) as f32 / 5_000.0 - 1.0;
         self.pos = [u(1) * 0.5, u(2) * 0.5];
         self.goal = [u(3) * 0.8, u(4) * 0.8];
         self.t = 0;
-        self.obs()
+        Ok(self.obs())
     }
-    fn step(&mut self, a: &[f32]) -> Step {
+    fn step(&mut self, a: &[f32]) -> Result<Step, EnvError> {
         for (p, a) in self.pos.iter_mut().zip(a) {
             *p = (*p + 0.1 * a.clamp(-1.0, 1.0)).clamp(-1.0, 1.0);
         }
@@ -55,13 +59,13 @@ impl Env for Reach {
         let d =
             ((self.pos[0] - self.goal[0]).powi(2) + (self.pos[1] - self.goal[1]).powi(2)).sqrt();
         let success = d < 0.1;
-        Step {
+        Ok(Step {
             obs: self.obs(),
             reward: success as u8 as f32,
             terminated: success,
             truncated: !success && self.t >= 30,
             success,
-        }
+        })
     }
 }
 
@@ -69,11 +73,11 @@ fn demos(n: u64) -> Vec<Trajectory> {
     let mut env = Reach::new();
     let mut out = Vec::new();
     for k in 0..n {
-        let mut obs = env.reset(10_000 + k);
+        let mut obs = env.reset(10_000 + k).unwrap();
         let mut t = Trajectory::new(4, 2);
         loop {
             let a = Reach::expert(&obs);
-            let s = env.step(&a);
+            let s = env.step(&a).unwrap();
             t.push(&obs, &a, s.reward);
             obs = s.obs;
             if s.terminated || s.truncated {
@@ -294,26 +298,45 @@ fn the_same_seed_gives_the_same_eval_csv() {
     }
 }
 
+/// Runs `cfg` on [`Reach`], or with `flaky` on [`Flaky`] envs with injected failures.
+fn train_toy(
+    cfg: &TrainConfig,
+    flaky: bool,
+    dir: &Path,
+    resume: bool,
+) -> Result<dgn_core::train::Summary, TrainError> {
+    if flaky {
+        train(cfg, &Faults::new(true).factory(), &demos(8), dir, resume, &mut Silent)
+    } else {
+        train(cfg, &factory, &demos(8), dir, resume, &mut Silent)
+    }
+}
+
 /// The child half of the resume test: trains until killed.
 #[test]
 #[ignore]
 fn resume_child() {
     let Some(dir) = std::env::var_os("DGN_TOY_CHILD_DIR") else { return };
     let algo = std::env::var("DGN_TOY_ALGO").unwrap();
-    train(&config(&algo, 600), &factory, &demos(8), Path::new(&dir), false, &mut Silent).unwrap();
+    let flaky = std::env::var_os("DGN_TOY_FLAKY").is_some();
+    train_toy(&config(&algo, 600), flaky, Path::new(&dir), false).unwrap();
 }
 
-fn killed_and_resumed_matches_uninterrupted(algo: &str) {
-    let full = out_dir(&format!("full-{algo}"));
-    train(&config(algo, 600), &factory, &demos(8), &full, false, &mut Silent).unwrap();
+fn killed_and_resumed_matches_uninterrupted(algo: &str, flaky: bool) {
+    let name = if flaky { format!("{algo}-flaky") } else { algo.to_string() };
+    let full = out_dir(&format!("full-{name}"));
+    train_toy(&config(algo, 600), flaky, &full, false).unwrap();
 
-    let killed = out_dir(&format!("killed-{algo}"));
-    let mut child = Command::new(std::env::current_exe().unwrap())
+    let killed = out_dir(&format!("killed-{name}"));
+    let mut child = Command::new(std::env::current_exe().unwrap());
+    child
         .args(["--ignored", "--exact", "resume_child", "--nocapture"])
         .env("DGN_TOY_CHILD_DIR", &killed)
-        .env("DGN_TOY_ALGO", algo)
-        .spawn()
-        .unwrap();
+        .env("DGN_TOY_ALGO", algo);
+    if flaky {
+        child.env("DGN_TOY_FLAKY", "1");
+    }
+    let mut child = child.spawn().unwrap();
     // SIGKILL once the checkpoint after step ≥ 300 exists and the run has logged an episode
     // past it (mid-run, between checkpoints). Progress, not a fixed sleep, decides: on an idle
     // machine the toy run covers its last 300 steps in well under 150 ms.
@@ -340,8 +363,14 @@ fn killed_and_resumed_matches_uninterrupted(algo: &str) {
     let latest = read(&killed.join("checkpoints/LATEST"));
     let resume_step: i64 = latest.trim().trim_start_matches("step-").parse().unwrap();
 
-    let summary =
-        train(&config(algo, 600), &factory, &demos(8), &killed, true, &mut Silent).unwrap();
+    if flaky {
+        // Failures of both kinds came before the checkpoint the run resumes from.
+        let rows = csv_rows(&full.join("train.csv"));
+        let at = rows.iter().rfind(|r| r["step"].parse::<i64>().unwrap() <= resume_step).unwrap();
+        assert!(at["failed_resets"].parse::<u64>().unwrap() > 0, "{at:?}");
+        assert!(at["unstable_episodes"].parse::<u64>().unwrap() > 0, "{at:?}");
+    }
+    let summary = train_toy(&config(algo, 600), flaky, &killed, true).unwrap();
     assert_eq!(summary.steps, 600);
     assert_eq!(read(&killed.join("eval.csv")), read(&full.join("eval.csv")));
     assert_eq!(train_rows(&killed), train_rows(&full));
@@ -360,27 +389,34 @@ fn killed_and_resumed_matches_uninterrupted(algo: &str) {
 
 #[test]
 fn dgn_killed_with_sigkill_resumes_exactly() {
-    killed_and_resumed_matches_uninterrupted("dgn");
+    killed_and_resumed_matches_uninterrupted("dgn", false);
 }
 
 #[test]
 fn rlpd_killed_with_sigkill_resumes_exactly() {
-    killed_and_resumed_matches_uninterrupted("rlpd");
+    killed_and_resumed_matches_uninterrupted("rlpd", false);
 }
 
 #[test]
 fn ibrl_killed_with_sigkill_resumes_exactly() {
-    killed_and_resumed_matches_uninterrupted("ibrl");
+    killed_and_resumed_matches_uninterrupted("ibrl", false);
 }
 
 #[test]
 fn rft_killed_with_sigkill_resumes_exactly() {
-    killed_and_resumed_matches_uninterrupted("rft");
+    killed_and_resumed_matches_uninterrupted("rft", false);
 }
 
 #[test]
 fn iql_killed_with_sigkill_resumes_exactly() {
-    killed_and_resumed_matches_uninterrupted("iql");
+    killed_and_resumed_matches_uninterrupted("iql", false);
+}
+
+/// The failure counters and the streak are checkpointed, and retried reset seeds come from the
+/// failed ones: a run with env failures before its kill point still resumes bit-for-bit.
+#[test]
+fn dgn_with_env_failures_killed_with_sigkill_resumes_exactly() {
+    killed_and_resumed_matches_uninterrupted("dgn", true);
 }
 
 /// Every method runs the loop and logs what makes it that method: IBRL the share of BC
@@ -650,4 +686,339 @@ fn each_baseline_learns_the_toy_task() {
     assert!(rate >= 0.6, "RFT's pretrained actor: {pretrain}");
     let (iql, _) = run("iql", 500);
     assert!(iql[0] >= 0.6 && iql[1] >= 0.6, "IQL offline, then online: {iql:?}");
+}
+
+// ---- env failures -------------------------------------------------------------------------------
+
+/// The rows of a CSV by column name.
+fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let text = read(path);
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines
+        .map(|l| header.iter().map(|h| h.to_string()).zip(l.split(',').map(String::from)).collect())
+        .collect()
+}
+
+/// What the [`Flaky`] envs of one role (the training env, or the evaluation envs) did.
+#[derive(Default)]
+struct Tally {
+    failed_resets: AtomicU64,
+    failed_steps: AtomicU64,
+    ok_steps: AtomicU64,
+}
+
+impl Tally {
+    fn get(c: &AtomicU64) -> u64 {
+        c.load(Ordering::SeqCst)
+    }
+}
+
+const WORKING: u8 = 0;
+const RESETS_FAIL: u8 = 1;
+const STEPS_FAIL: u8 = 2;
+
+/// [`Reach`] with failures. `inject`: the reset seed decides, so a run is deterministic: a fifth
+/// of the seeds fail to reset, and a quarter of the episodes fail at a step in 0..20 (0: the
+/// very first). `broken` ([`RESETS_FAIL`], [`STEPS_FAIL`]) makes every reset or step fail.
+struct Flaky {
+    reach: Reach,
+    inject: bool,
+    fail_at: Option<usize>,
+    broken: Arc<AtomicU8>,
+    tally: Arc<Tally>,
+}
+
+impl Env for Flaky {
+    fn obs_dim(&self) -> usize {
+        4
+    }
+    fn action_dim(&self) -> usize {
+        2
+    }
+    fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
+        let mix = |salt: u64| dgn_core::rng::mix64(seed ^ salt);
+        if self.broken.load(Ordering::SeqCst) == RESETS_FAIL || (self.inject && mix(0xF1) % 5 == 0)
+        {
+            self.tally.failed_resets.fetch_add(1, Ordering::SeqCst);
+            return Err(EnvError::reset(format!("broken: no start state for seed {seed}")));
+        }
+        self.fail_at = (self.inject && mix(0xF2) % 4 == 0).then(|| (mix(0xF3) % 20) as usize);
+        self.reach.reset(seed)
+    }
+    fn step(&mut self, a: &[f32]) -> Result<Step, EnvError> {
+        let t = self.reach.t;
+        if self.broken.load(Ordering::SeqCst) == STEPS_FAIL || self.fail_at == Some(t) {
+            self.tally.failed_steps.fetch_add(1, Ordering::SeqCst);
+            return Err(EnvError::unstable(format!("broken: diverged at step {t}")));
+        }
+        self.tally.ok_steps.fetch_add(1, Ordering::SeqCst);
+        self.reach.step(a)
+    }
+}
+
+/// Makes [`Flaky`] envs: the first made (a run's training env) reports to `train` and breaks
+/// with `broken_train`, the rest to `eval` with `broken_eval`.
+struct Faults {
+    inject: bool,
+    made: AtomicUsize,
+    broken_train: Arc<AtomicU8>,
+    broken_eval: Arc<AtomicU8>,
+    train: Arc<Tally>,
+    eval: Arc<Tally>,
+}
+
+impl Faults {
+    fn new(inject: bool) -> Faults {
+        Faults {
+            inject,
+            made: AtomicUsize::new(0),
+            broken_train: Arc::default(),
+            broken_eval: Arc::default(),
+            train: Arc::default(),
+            eval: Arc::default(),
+        }
+    }
+
+    fn factory(&self) -> impl Fn() -> Result<Flaky, String> + Sync + '_ {
+        move || {
+            let first = self.made.fetch_add(1, Ordering::SeqCst) == 0;
+            let (broken, tally) = if first {
+                (&self.broken_train, &self.train)
+            } else {
+                (&self.broken_eval, &self.eval)
+            };
+            Ok(Flaky {
+                reach: Reach::new(),
+                inject: self.inject,
+                fail_at: None,
+                broken: broken.clone(),
+                tally: tally.clone(),
+            })
+        }
+    }
+}
+
+/// Injected failed resets and steps (in warm-up, training and evaluation) are counted exactly
+/// in the CSVs; a failed step leaves no transition in the replay, while every successful step
+/// does; and the evaluations, env errors included, do not depend on the thread count.
+#[test]
+fn injected_env_failures_are_counted_and_their_transitions_dropped() {
+    let run = |threads: usize| {
+        let dir = out_dir(&format!("flaky-{threads}"));
+        let faults = Faults::new(true);
+        // A checkpoint at every episode end, so the last one holds the whole replay.
+        let cfg = TrainConfig { threads, checkpoint_every: 1, ..config("dgn", 600) };
+        train(&cfg, &faults.factory(), &demos(8), &dir, false, &mut Silent).unwrap();
+        (dir, faults)
+    };
+    let (dir, faults) = run(1);
+    let rows = csv_rows(&dir.join("train.csv"));
+    let count = |r: &BTreeMap<String, String>, c: &str| r[c].parse::<u64>().unwrap();
+    let last = rows.last().unwrap();
+    let t = &faults.train;
+    assert!(Tally::get(&t.failed_resets) > 2 && Tally::get(&t.failed_steps) > 2, "injected");
+    assert_eq!(count(last, "failed_resets"), Tally::get(&t.failed_resets));
+    assert_eq!(count(last, "unstable_episodes"), Tally::get(&t.failed_steps));
+    // Cumulative; an unstable episode's own row counts it, and its length counts the failed step.
+    let mut prev = (0, 0);
+    for r in &rows {
+        let now = (count(r, "unstable_episodes"), count(r, "failed_resets"));
+        assert!(now.0 >= prev.0 && now.1 >= prev.1, "{r:?}");
+        assert!(count(r, "length") >= 1);
+        prev = now;
+    }
+    let lengths: u64 = rows.iter().map(|r| count(r, "length")).sum();
+    assert_eq!(lengths, count(last, "step"), "episode lengths add up to the env steps");
+    // The replay: the demos and every successful warm-up and training step, nothing else. The
+    // run's last steps, after its last logged episode, are in no episode yet.
+    let latest = read(&dir.join("checkpoints/LATEST"));
+    assert_eq!(latest.trim(), format!("step-{:09}", count(last, "step")));
+    let f = std::fs::File::open(dir.join("checkpoints").join(latest.trim()).join("replay.bin"));
+    let replay = EpisodeReplay::read_from(config("dgn", 600).replay, &mut f.unwrap()).unwrap();
+    let demo_steps: usize =
+        demos(8).iter().map(|d| d.truncated_at_first_reward().unwrap().len()).sum();
+    let unfinished = 600 - count(last, "step");
+    assert_eq!(
+        replay.transitions() as u64,
+        demo_steps as u64 + Tally::get(&t.ok_steps) - unfinished
+    );
+    assert!(replay.iter().all(|e| !e.is_empty()), "an episode that failed at once adds nothing");
+    // Evaluations: each round counts its env errors; a failed episode is a failure.
+    let evals = csv_rows(&dir.join("eval.csv"));
+    let errors: u64 = evals.iter().map(|r| count(r, "env_errors")).sum();
+    let e = &faults.eval;
+    assert!(Tally::get(&e.failed_steps) > 0 && Tally::get(&e.failed_resets) > 0, "injected");
+    assert_eq!(errors, Tally::get(&e.failed_resets) + Tally::get(&e.failed_steps));
+    assert_tensorboard_mirrors_csvs(&dir, &[("train.csv", "train"), ("eval.csv", "eval")]);
+    let tb = tb_scalars(&dir);
+    assert_eq!(tb["train/failed_resets"].last().unwrap().1, count(last, "failed_resets") as f32);
+
+    let (three, faults3) = run(3);
+    assert_eq!(read(&three.join("eval.csv")), read(&dir.join("eval.csv")));
+    assert_eq!(train_rows(&three), train_rows(&dir));
+    assert_eq!(Tally::get(&faults3.eval.failed_steps), Tally::get(&e.failed_steps));
+    for d in [dir, three] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Breaks the training env (`mode`) at the first checkpoint at or after step `from`.
+struct BreakAt {
+    from: u64,
+    mode: u8,
+    flag: Arc<AtomicU8>,
+    at: Option<u64>,
+}
+
+impl Observer for BreakAt {
+    fn checkpoint(&mut self, step: u64, _dir: &Path) {
+        if step >= self.from && self.at.is_none() {
+            self.flag.store(self.mode, Ordering::SeqCst);
+            self.at = Some(step);
+        }
+    }
+}
+
+/// An env that fails every reset (or every step) from some point on stops the run after
+/// exactly `max_consecutive_env_failures` failures, naming the bound and the env's error. The
+/// run keeps its last checkpoint and writes no `DONE`; resumed with a working env it finishes
+/// exactly as a run that never failed.
+#[test]
+fn a_broken_env_stops_the_run_at_its_last_checkpoint() {
+    let cfg = TrainConfig { max_consecutive_env_failures: 4, ..config("rlpd", 600) };
+    let full = out_dir("broken-full");
+    train(&cfg, &factory, &demos(8), &full, false, &mut Silent).unwrap();
+    for (mode, name, says) in [
+        (RESETS_FAIL, "resets", "reset failed: broken: no start state"),
+        (STEPS_FAIL, "steps", "unstable simulation: broken: diverged at step 0"),
+    ] {
+        let dir = out_dir(&format!("broken-{name}"));
+        let faults = Faults::new(false);
+        let mut obs = BreakAt { from: 200, mode, flag: faults.broken_train.clone(), at: None };
+        let err = train(&cfg, &faults.factory(), &demos(8), &dir, false, &mut obs).unwrap_err();
+        let at = obs.at.expect("a checkpoint at step ≥ 200");
+        let msg = err.to_string();
+        assert!(
+            msg.contains(
+                "the environment failed 4 times in a row, reaching \
+                 max_consecutive_env_failures = 4"
+            ) && msg.contains(says)
+                && msg.contains("resuming continues from the last checkpoint"),
+            "{name}: {msg}"
+        );
+        let TrainError::EnvFailures { count, during, .. } = &err else { panic!("{err:?}") };
+        assert_eq!(*count, 4);
+        let (tally, rows) = (&faults.train, csv_rows(&dir.join("train.csv")));
+        let stopped_at = rows.iter().position(|r| r["step"].parse::<u64>().unwrap() == at).unwrap();
+        let past: Vec<_> = rows[stopped_at + 1..].iter().map(|r| &r["unstable_episodes"]).collect();
+        if mode == RESETS_FAIL {
+            assert_eq!(Tally::get(&tally.failed_resets), 4, "exactly the bound");
+            assert!(during.starts_with("the reset of training episode"), "{during}");
+            assert!(past.is_empty(), "{past:?}");
+        } else {
+            assert_eq!(Tally::get(&tally.failed_steps), 4, "exactly the bound");
+            assert!(during.starts_with("training episode"), "{during}");
+            assert_eq!(past, ["1", "2", "3", "4"], "the failed episodes are logged");
+        }
+        assert_eq!(read(&dir.join("checkpoints/LATEST")).trim(), format!("step-{at:09}"));
+        assert!(!dir.join("DONE").exists());
+        // Resumed with the env working again: the uninterrupted run.
+        faults.broken_train.store(WORKING, Ordering::SeqCst);
+        let summary = train(&cfg, &faults.factory(), &demos(8), &dir, true, &mut Silent).unwrap();
+        assert_eq!(summary.steps, 600);
+        assert!(dir.join("DONE").is_file());
+        assert_eq!(read(&dir.join("eval.csv")), read(&full.join("eval.csv")));
+        assert_eq!(train_rows(&dir), train_rows(&full));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    std::fs::remove_dir_all(&full).unwrap();
+}
+
+/// Evaluation episodes apply the same bound, in episode order: evaluation envs that fail every
+/// step stop the run at the 4th failed episode of the first round.
+#[test]
+fn broken_evaluation_envs_stop_the_run() {
+    let dir = out_dir("broken-eval");
+    let faults = Faults::new(false);
+    faults.broken_eval.store(STEPS_FAIL, Ordering::SeqCst);
+    let cfg = TrainConfig { max_consecutive_env_failures: 4, threads: 2, ..config("dgn", 300) };
+    let err = train(&cfg, &faults.factory(), &demos(8), &dir, false, &mut Silent).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("evaluation episode 3 at step 0: unstable simulation"), "{msg}");
+    assert!(!dir.join("DONE").exists() && !dir.join("checkpoints/LATEST").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A run directory from before the env-failure counts (its CSVs without the new columns, its
+/// `state.json` without `env_failures`) resumes: the kept rows get empty new fields, and
+/// everything else is the uninterrupted run's.
+#[test]
+fn a_run_from_before_env_failure_counts_resumes() {
+    let (full, old) = (out_dir("v2-full"), out_dir("v2-old"));
+    let cfg = config("rlpd", 300);
+    train(&cfg, &factory, &demos(8), &full, false, &mut Silent).unwrap();
+    train(
+        &TrainConfig { steps: 200, ..cfg.clone() },
+        &factory,
+        &demos(8),
+        &old,
+        false,
+        &mut Silent,
+    )
+    .unwrap();
+    // Rewrite it as the previous layout: drop the new columns and counters.
+    let drop_cols = |file: &str, cols: &[&str]| {
+        let text = read(&old.join(file));
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let keep: Vec<usize> = (0..header.len()).filter(|i| !cols.contains(&header[*i])).collect();
+        let out: Vec<String> = text
+            .lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                keep.iter().map(|i| f[*i]).collect::<Vec<_>>().join(",")
+            })
+            .collect();
+        std::fs::write(old.join(file), out.join("\n") + "\n").unwrap();
+    };
+    drop_cols("train.csv", &["unstable_episodes", "failed_resets"]);
+    drop_cols("eval.csv", &["env_errors"]);
+    let latest = read(&old.join("checkpoints/LATEST"));
+    let state = old.join("checkpoints").join(latest.trim()).join("state.json");
+    let mut json: serde_json::Value = serde_json::from_str(&read(&state)).unwrap();
+    json.as_object_mut().unwrap().remove("env_failures").expect("the new counters");
+    std::fs::write(&state, json.to_string()).unwrap();
+    let kept = json["train_rows"].as_u64().unwrap() as usize;
+
+    train(&cfg, &factory, &demos(8), &old, true, &mut Silent).unwrap();
+    assert_eq!(read(&old.join("train.csv")).lines().next().unwrap(), TRAIN_CSV_HEADER);
+    assert_eq!(read(&old.join("eval.csv")).lines().next().unwrap(), EVAL_CSV_HEADER);
+    let (a, b) = (csv_rows(&old.join("train.csv")), csv_rows(&full.join("train.csv")));
+    assert_eq!(a.len(), b.len());
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        let new_cols = ["unstable_episodes", "failed_resets"];
+        for c in new_cols {
+            assert_eq!(x[c], if k < kept { "" } else { "0" }, "row {k}");
+        }
+        let rest = |r: &BTreeMap<String, String>| {
+            let mut r = r.clone();
+            r.retain(|c, _| !new_cols.contains(&c.as_str()) && c != "wall_s");
+            r
+        };
+        assert_eq!(rest(x), rest(y), "row {k}");
+    }
+    let (a, b) = (csv_rows(&old.join("eval.csv")), csv_rows(&full.join("eval.csv")));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        let rest = |r: &BTreeMap<String, String>| {
+            let mut r = r.clone();
+            r.remove("env_errors");
+            r
+        };
+        assert_eq!(rest(x), rest(y));
+        assert!(x["env_errors"].is_empty() || x["env_errors"] == "0", "{x:?}");
+    }
+    for d in [full, old] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
 }
