@@ -128,8 +128,10 @@ fn check_mh(task: TaskKind, seeds: std::ops::Range<u64>, min_success: usize) {
     }
 }
 
-/// ToolHang ph: measured 20/20 on seeds 0..20, mean 673 steps (robomimic ph ≈ 480; horizon
+/// ToolHang ph: measured 47/50 on seeds 0..50, mean 670 steps (robomimic ph ≈ 480; horizon
 /// 900). 8 seeds, ≥ 6 required; one seed is replayed for determinism, and the actions are in range.
+/// (ToolHang mh on 50 seeds, not tested for time: Better 50/50 (628 steps), Okay 28/50 (725),
+/// Worse 16/50 (837).)
 #[test]
 fn tool_hang_ph_meets_target() {
     let eps = run(TaskKind::ToolHang, Style::Ph, 0..8);
