@@ -60,15 +60,30 @@ impl ReplayStart {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PhysicsOrder {
-    /// `mj_step1` → controller → `mj_step2`: one forward pass per substep. The same physics as
-    /// robosuite's order up to the constraint solver's warm start (≈1e-7 over an episode).
+    /// `mj_step1` → controller → `mj_step2`: one forward pass per substep, and the controller's
+    /// operational-space matrices by Cholesky solves instead of numpy's LU inverse and SVD
+    /// pseudo-inverses (exact in exact arithmetic: see `Osc::torques`). The same physics as
+    /// robosuite's order up to the constraint solver's warm start and the controller's rounding
+    /// (≈1e-7 over an episode before any chaotic contact, `envs/tests/parity.rs`; the same task
+    /// statistics, `envs/tests/fast_statistics.rs`).
     #[default]
     Fast,
     /// robosuite 1.4.1's own order: `mj_forward` (environments/base.py:392), the controller's
     /// `mj_forward` at each fresh update (base_controller.py:139), then `mj_step`. Each forward
-    /// also advances the solver warm start, so only this order replays robosuite bit for bit
-    /// (≈1e-13); it costs about twice as much.
+    /// also advances the solver warm start, so only this order, with robosuite's own linear
+    /// algebra in the controller, replays robosuite bit for bit (≈1e-13); it costs about twice
+    /// as much.
     Robosuite,
+}
+
+impl PhysicsOrder {
+    /// Sets the controller up for this order: robosuite's extra forward pass at each fresh
+    /// update and numpy's linear algebra only for [`PhysicsOrder::Robosuite`].
+    fn configure(self, robot: &mut Panda) {
+        let robosuite = self == PhysicsOrder::Robosuite;
+        robot.osc.forward_in_update = robosuite;
+        robot.osc.numpy_linalg = robosuite;
+    }
 }
 
 /// Everything that defines an environment. Defaults follow robosuite and the official DGN code.
@@ -208,7 +223,7 @@ impl RobosuiteEnv {
         let ids = PandaIds::bind(&model)?;
         let mut data = Data::new(model.clone())?;
         let mut robot = Panda::build(ids, cfg.osc.clone(), &mut data, PANDA_INIT_QPOS)?;
-        robot.osc.forward_in_update = cfg.physics == PhysicsOrder::Robosuite;
+        cfg.physics.configure(&mut robot);
         let clock = ObsClock::new(model.timestep(), SUBSTEPS as f64 * model.timestep());
         let rng = StdRng::seed_from_u64(0);
         let base_model = model.clone();
@@ -327,7 +342,7 @@ impl RobosuiteEnv {
     fn build_robot(&mut self, pose: [f64; 7]) -> SimResult<()> {
         self.robot =
             Panda::build(self.robot.ids.clone(), self.cfg.osc.clone(), &mut self.data, pose)?;
-        self.robot.osc.forward_in_update = self.cfg.physics == PhysicsOrder::Robosuite;
+        self.cfg.physics.configure(&mut self.robot);
         Ok(())
     }
 

@@ -78,6 +78,11 @@ pub struct Osc {
     /// Run `mj_forward` at each fresh update, as robosuite's `update()` does
     /// (base_controller.py:139). Needed only to reproduce robosuite's call order bit for bit.
     pub forward_in_update: bool,
+    /// Compute the operational-space matrices as robosuite's numpy does (LU inverse of M, SVD
+    /// pseudo-inverses, the dense nullspace matrix): bit-faithful, needed only to replay robosuite
+    /// to rounding (`PhysicsOrder::Robosuite`). Off: the same torques by Cholesky solves, exact in
+    /// exact arithmetic (see [`Osc::torques`]) and about 10× cheaper.
+    pub numpy_linalg: bool,
 }
 
 impl Osc {
@@ -116,6 +121,7 @@ impl Osc {
             jacr: vec![0.0; 3 * nv],
             full_m: vec![0.0; nv * nv],
             forward_in_update: false,
+            numpy_linalg: false,
         };
         osc.update(data)?;
         osc.initial_joint = osc.state.q;
@@ -189,38 +195,141 @@ impl Osc {
 
     /// Joint torques for the current substep (osc.py:278-357), before clipping. `bias` is the
     /// arm's `qfrc_bias`, read live as robosuite's `torque_compensation` property does.
+    ///
+    /// With [`numpy_linalg`](Self::numpy_linalg) off the same torques are computed without any
+    /// inverse, exactly in exact arithmetic wherever robosuite's are defined by inverses (M is
+    /// SPD, as every MuJoCo mass matrix is, and J has full row rank, so that J M⁻¹ Jᵀ and its two
+    /// diagonal blocks are SPD and `pinv` = `inv`): with u = kₙ (q₀ − q) − kᵥ q̇ robosuite's
+    /// nullspace term is Nᵀ M u = (I − Jᵀ Λ J M⁻¹) M u = M u − Jᵀ Λ J u (Λ = (J M⁻¹ Jᵀ)⁻¹ is
+    /// symmetric), so
+    ///
+    /// τ = Jᵀ ([Λₚ F; Λᵣ T] − Λ J u) + bias + M u,
+    ///
+    /// where Λₚ F, Λᵣ T and Λ J u are Cholesky solves: M = L Lᵀ, Y = L⁻¹ Jᵀ, A = J M⁻¹ Jᵀ = Yᵀ Y,
+    /// A = Lₐ Lₐᵀ, whose leading 3×3 block factors Aₚₚ = Jₚ M⁻¹ Jₚᵀ too, and one 3×3 Cholesky of
+    /// Aᵣᵣ. Results differ from numpy's at rounding level. Where a factorisation meets a
+    /// non-positive pivot (a singular arm configuration, or M not numerically SPD) this falls
+    /// back to numpy's formulation for that substep, so the pseudo-inverse semantics at rank
+    /// deficiency are kept.
     pub fn torques(&mut self, data: &mut Data) -> SimResult<[f64; 7]> {
         self.update(data)?;
         let s = &self.state;
         let (kp, kd) = (&self.cfg.kp, &self.kd);
         let ep = math::sub(self.goal_pos, s.ee_pos);
         let eo = math::orientation_error(&self.goal_ori, &s.ee_ori);
-        let force = SVector::<f64, 3>::from_fn(|i, _| kp[i] * ep[i] - kd[i] * s.ee_vel[i]);
-        let torque =
-            SVector::<f64, 3>::from_fn(|i, _| kp[3 + i] * eo[i] - kd[3 + i] * s.ee_vel[3 + i]);
-
-        // opspace_matrices (control_utils.py:43-82): numpy inv, then pinv with rcond 1e-15.
-        let m_inv = s.mass.try_inverse().unwrap_or_else(|| pinv7(s.mass));
-        let jp = s.jac.fixed_rows::<3>(0).into_owned();
-        let jr = s.jac.fixed_rows::<3>(3).into_owned();
-        let lambda_full = pinv6(s.jac * m_inv * s.jac.transpose());
-        let lambda_pos = pinv3(jp * m_inv * jp.transpose());
-        let lambda_ori = pinv3(jr * m_inv * jr.transpose());
-        let jbar = m_inv * s.jac.transpose() * lambda_full;
-        let nullspace = M7::identity() - jbar * s.jac;
-
-        let mut wrench = SVector::<f64, 6>::zeros();
-        wrench.fixed_rows_mut::<3>(0).copy_from(&(lambda_pos * force));
-        wrench.fixed_rows_mut::<3>(3).copy_from(&(lambda_ori * torque));
+        let force: [f64; 3] = std::array::from_fn(|i| kp[i] * ep[i] - kd[i] * s.ee_vel[i]);
+        let torque: [f64; 3] =
+            std::array::from_fn(|i| kp[3 + i] * eo[i] - kd[3 + i] * s.ee_vel[3 + i]);
         let qfrc_bias = data.qfrc_bias();
         let bias = V7::from_fn(|j, _| qfrc_bias[self.dof_idx[j]]);
         let kv = self.cfg.nullspace_kp.sqrt() * 2.0;
-        let pose = s.mass * ((self.initial_joint - s.q) * self.cfg.nullspace_kp - s.qd * kv);
-        let tau = s.jac.transpose() * wrench + bias + nullspace.transpose() * pose;
+        let u = (self.initial_joint - s.q) * self.cfg.nullspace_kp - s.qd * kv;
+        let tau = match (!self.numpy_linalg).then(|| cholesky_torques(s, force, torque, &u)) {
+            Some(Some(t)) => t + bias,
+            _ => numpy_torques(s, force, torque, &u, &bias),
+        };
         // base_controller.run_controller re-arms the update flag.
         self.fresh = true;
         Ok(tau.into())
     }
+}
+
+/// robosuite's own formulation (control_utils.py:43-82, osc.py:330-357): numpy `inv`, then
+/// `pinv` with rcond 1e-15, the dense nullspace matrix, in numpy's evaluation order.
+fn numpy_torques(s: &ArmState, force: [f64; 3], torque: [f64; 3], u: &V7, bias: &V7) -> V7 {
+    let m_inv = s.mass.try_inverse().unwrap_or_else(|| pinv7(s.mass));
+    let jp = s.jac.fixed_rows::<3>(0).into_owned();
+    let jr = s.jac.fixed_rows::<3>(3).into_owned();
+    let lambda_full = pinv6(s.jac * m_inv * s.jac.transpose());
+    let lambda_pos = pinv3(jp * m_inv * jp.transpose());
+    let lambda_ori = pinv3(jr * m_inv * jr.transpose());
+    let jbar = m_inv * s.jac.transpose() * lambda_full;
+    let nullspace = M7::identity() - jbar * s.jac;
+
+    let mut wrench = SVector::<f64, 6>::zeros();
+    wrench.fixed_rows_mut::<3>(0).copy_from(&(lambda_pos * SVector::<f64, 3>::from(force)));
+    wrench.fixed_rows_mut::<3>(3).copy_from(&(lambda_ori * SVector::<f64, 3>::from(torque)));
+    let pose = s.mass * u;
+    s.jac.transpose() * wrench + bias + nullspace.transpose() * pose
+}
+
+/// τ − bias by Cholesky solves (see [`Osc::torques`]); `None` at a non-positive pivot.
+#[allow(clippy::needless_range_loop)] // index-style linear algebra reads clearer
+fn cholesky_torques(s: &ArmState, force: [f64; 3], torque: [f64; 3], u: &V7) -> Option<V7> {
+    let m: [[f64; 7]; 7] = std::array::from_fn(|i| std::array::from_fn(|j| s.mass[(i, j)]));
+    let l = cholesky(&m)?;
+    // Y = L⁻¹ Jᵀ, column k by forward substitution on row k of J.
+    let mut y = [[0.0; 6]; 7];
+    for k in 0..6 {
+        for i in 0..7 {
+            let mut v = s.jac[(k, i)];
+            for j in 0..i {
+                v -= l[i][j] * y[j][k];
+            }
+            y[i][k] = v / l[i][i];
+        }
+    }
+    // A = Yᵀ Y = J M⁻¹ Jᵀ.
+    let a: [[f64; 6]; 6] =
+        std::array::from_fn(|r| std::array::from_fn(|c| (0..7).map(|i| y[i][r] * y[i][c]).sum()));
+    let la = cholesky(&a)?;
+    // Λₚ F: Aₚₚ's factor is the leading block of A's.
+    let lp: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| la[i][j]));
+    let ar: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| a[3 + i][3 + j]));
+    let lr = cholesky(&ar)?;
+    let wp = chol_solve(&lp, force);
+    let wr = chol_solve(&lr, torque);
+    // Λ J u.
+    let ju: [f64; 6] = std::array::from_fn(|k| (0..7).map(|i| s.jac[(k, i)] * u[i]).sum());
+    let lju = chol_solve(&la, ju);
+    let w: [f64; 6] = std::array::from_fn(|k| if k < 3 { wp[k] } else { wr[k - 3] } - lju[k]);
+    let mu = s.mass * u;
+    Some(V7::from_fn(|i, _| (0..6).map(|k| s.jac[(k, i)] * w[k]).sum::<f64>() + mu[i]))
+}
+
+/// Lower Cholesky factor of a symmetric matrix (only its lower triangle is read); `None` unless
+/// every pivot is positive and finite.
+#[allow(clippy::needless_range_loop)] // index-style linear algebra reads clearer
+fn cholesky<const N: usize>(a: &[[f64; N]; N]) -> Option<[[f64; N]; N]> {
+    let mut l = [[0.0; N]; N];
+    for j in 0..N {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for i in j + 1..N {
+            let mut v = a[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v / d;
+        }
+    }
+    Some(l)
+}
+
+/// x = (L Lᵀ)⁻¹ b.
+#[allow(clippy::needless_range_loop)] // index-style linear algebra reads clearer
+fn chol_solve<const N: usize>(l: &[[f64; N]; N], b: [f64; N]) -> [f64; N] {
+    let mut x = b;
+    for i in 0..N {
+        for k in 0..i {
+            x[i] -= l[i][k] * x[k];
+        }
+        x[i] /= l[i][i];
+    }
+    for i in (0..N).rev() {
+        for k in i + 1..N {
+            x[i] -= l[k][i] * x[k];
+        }
+        x[i] /= l[i][i];
+    }
+    x
 }
 
 /// Moore-Penrose pseudo-inverse with numpy's default cutoff (singular values ≤ 1e-15 σ_max → 0).

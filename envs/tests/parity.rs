@@ -173,7 +173,7 @@ fn lift_parity_traces() {
         if r.name == "demo_0" {
             // A random episode whose arm goes through a contact transition at step 25: the
             // remaining ≈1e-7 solver-order differences are amplified to 4e-4 there, 8.8e-4 by the
-            // end (measured). Bounded separately; the first 24 steps stay below 1e-5 (5.3e-6).
+            // end (measured; 6.4e-4 with the Cholesky OSC of issue 15). Bounded separately; the first 24 steps stay below 1e-5 (5.3e-6).
             assert!(r.max_state_err < 2e-3, "{r:?}");
             let before = r.state_err[..24].iter().copied().fold(0.0, f64::max);
             assert!(before < 1e-5, "first 24 steps: {before:.3e}");
@@ -234,19 +234,31 @@ fn max_of(v: &[f64]) -> f64 {
 /// Bounds for one recorded episode of a task (measured values are stated where each table is
 /// built). `onset`: the env step (1-based) of the contact event through which the replay
 /// diverges chaotically, if any; before it the "task" state (robot + the objects in play) and the
-/// obs are bounded by `pre_state` / `pre_obs`, over the whole episode by `state` / `obs`.
+/// obs are bounded by `state` / `obs`; without an onset, over the whole episode.
+///
+/// After an onset nothing is bounded but the reward and success labels: these checks run the
+/// default `PhysicsOrder::Fast`, which may differ from robosuite's numpy at rounding level (its
+/// OSC uses Cholesky solves where robosuite uses SVD pseudo-inverses, issue 15), and a chaotic
+/// contact amplifies any such difference to whatever size the contact dictates: the post-onset
+/// maxima measure the chaos, not the fidelity. They are printed and recorded in the tables;
+/// robosuite's own order is checked to rounding past the onsets in
+/// `*_robosuite_order_replays_to_rounding`, and Fast's statistics over many episodes in
+/// `fast_statistics.rs`.
 struct Bounds {
     demo: &'static str,
     onset: Option<usize>,
-    pre_state: f64,
-    pre_obs: f64,
     state: f64,
     obs: f64,
 }
 
-/// `Bounds` for an episode without a chaotic event: the same bounds before and after.
+/// `Bounds` for an episode without a chaotic event: bounded over the whole episode.
 const fn smooth(demo: &'static str, state: f64, obs: f64) -> Bounds {
-    Bounds { demo, onset: None, pre_state: state, pre_obs: obs, state, obs }
+    Bounds { demo, onset: None, state, obs }
+}
+
+/// `Bounds` for an episode that diverges chaotically at env step `onset`: bounded before it.
+const fn chaotic(demo: &'static str, onset: usize, state: f64, obs: f64) -> Bounds {
+    Bounds { demo, onset: Some(onset), state, obs }
 }
 
 /// Replays `file` twice (the shared [`replay_fixture`] and the grouped [`replay_state_groups`])
@@ -278,10 +290,8 @@ fn check_task(
             b.onset,
             r.max_obs_err
         );
-        assert!(pre_s < b.pre_state, "{name}: task state before {:?}: {pre_s:.3e}", b.onset);
-        assert!(pre_o < b.pre_obs, "{name}: obs before {:?}: {pre_o:.3e}", b.onset);
-        assert!(max_of(&task_err) < b.state, "{name}: task state {:.3e}", max_of(&task_err));
-        assert!(r.max_obs_err < b.obs, "{r:?}");
+        assert!(pre_s < b.state, "{name}: task state before {:?}: {pre_s:.3e}", b.onset);
+        assert!(pre_o < b.obs, "{name}: obs before {:?}: {pre_o:.3e}", b.onset);
         if groups.len() > 1 {
             let p: Vec<f64> = errs.iter().map(|e| e[1]).collect();
             parked(name, &p);
@@ -296,46 +306,29 @@ fn can_parity_traces() {
     let mut task = state_indices(37, 0..9, 0..9);
     task.extend(state_indices(37, 30..37, 27..33));
     let parked = state_indices(37, 9..30, 9..27);
-    // Measured (task state before onset / whole episode; obs before onset / whole episode):
+    // Measured (task state before onset / whole episode; obs before onset / whole episode), with
+    // the OSC by numpy's SVD pseudo-inverses, then [since issue 15: Cholesky solves]:
     //   demo_0 noisy, random:    2.0e-6 / 2.0e-5;  2.0e-6 / 2.0e-5 (robot0_gripper_qvel)
+    //                            [2.2e-6 / 1.9e-5; 2.2e-6 / 1.9e-5]
     //   demo_1 noisy, steer:     1.0e-6 / 7.7e-2;  2.1e-7 / 4.9e-3 (robot0_joint_vel)
+    //                            [1.0e-6 / 7.7e-2; 2.1e-7 / 2.2e-3]
     //   demo_2 reset_to, steer:  9.1e-8 / 3.3e-3;  1.8e-7 / 6.0e-4 (robot0_joint_vel)
+    //                            [9.1e-8 / 1.9e-2; 1.8e-7 / 4.7e-4]
     //   demo_3 reset_to, random: 7.8e-6;           2.2e-5 (robot0_gripper_qvel)
+    //                            [5.6e-6;          1.0e-5]
     //   demo_4 reset_to, probe (can dropped into bin 3, success from step 1): 6.9e-9; 6.0e-8
     // obs0 ≤ 1.5e-7 (the float32 Can_to_robot0_eef_quat; robosuite's float32 eigh in mat2quat).
     // demo_1/demo_2: the hand touches the can at step 37 and the fingers close on it at 53; the
     // contacts amplify the ≤ 1e-6 differences before them into 1e-3..1e-1 by the end. demo_0: the
     // robot touches nothing, but at step 23 the parked Cereal catches up with the parked Bread in
     // mid-air (below) and, through the shared constraint solve, the robot error jumps to 1.4e-5
-    // for a few steps.
+    // for a few steps. (Post-onset maxima are not bounded: see `Bounds`. demo_2's moved from
+    // 3.3e-3 / 6.0e-4 to 1.98e-2 / 1.30e-3 when the OSC switched to robosuite's bit-exact numba
+    // quat2mat, which tightened every pre-contact error.)
     let bounds = [
-        Bounds {
-            demo: "demo_0",
-            onset: Some(23),
-            pre_state: 4e-6,
-            pre_obs: 4e-6,
-            state: 4e-5,
-            obs: 4e-5,
-        },
-        Bounds {
-            demo: "demo_1",
-            onset: Some(37),
-            pre_state: 2e-6,
-            pre_obs: 5e-7,
-            state: 0.15,
-            obs: 1e-2,
-        },
-        // Whole-episode maxima after the chaotic onset re-measured (1.98e-2 / 1.30e-3) when the
-        // OSC switched to robosuite's bit-exact numba quat2mat: it tightened every pre-contact
-        // error, and moved the post-contact chaos (3.3e-3 / 6.0e-4 before) as chaos does.
-        Bounds {
-            demo: "demo_2",
-            onset: Some(37),
-            pre_state: 2e-7,
-            pre_obs: 4e-7,
-            state: 4e-2,
-            obs: 2.6e-3,
-        },
+        chaotic("demo_0", 23, 4e-6, 4e-6),
+        chaotic("demo_1", 37, 2e-6, 5e-7),
+        chaotic("demo_2", 37, 2e-7, 4e-7),
         smooth("demo_3", 1.6e-5, 4.5e-5),
         smooth("demo_4", 1.4e-8, 1.2e-7),
     ];
@@ -379,33 +372,27 @@ fn square_parity_traces() {
     let mut task = state_indices(23, 0..9, 0..9);
     task.extend(state_indices(23, 9..16, 9..15));
     let parked = state_indices(23, 16..23, 15..21);
-    // Measured (task state before onset / whole episode; obs before onset / whole episode):
+    // Measured (task state before onset / whole episode; obs before onset / whole episode), with
+    // the OSC by numpy's SVD pseudo-inverses, then [since issue 15: Cholesky solves; demo_0's
+    // 3.7e-5 is also what the SVD version gave at that point, the 2.0e-5 older]:
     //   demo_0 noisy, random:    2.0e-5;           2.0e-5 (robot0_joint_vel)
+    //                            [3.7e-5;          3.7e-5]
     //   demo_1 noisy, steer:     3.1e-7 / 1.2e-1;  3.1e-7 / 4.7e-3 (robot0_gripper_qvel)
+    //                            [3.2e-7 / 1.5e-1; 3.2e-7 / 1.5e-2]
     //   demo_2 reset_to, steer:  1.2e-8 / 2.2e-4;  1.8e-7 / 1.5e-5 (SquareNut_to_robot0_eef_quat)
+    //                            [3.2e-14 / 2.2e-4; 1.8e-7 / 1.5e-5]
     //   demo_3 reset_to, random: 2.8e-6;           2.8e-6 (robot0_joint_vel)
+    //                            [1.7e-9;          3.6e-7]
     //   demo_4 reset_to, probe (nut dropped over peg1, success from step 3): 4.1e-15; 6.0e-8
+    //                            [3.9e-15;         6.0e-8]
     // obs0 ≤ 1.2e-7. demo_1/demo_2: a finger touches the nut at step 35 and the contact amplifies
     // the differences (the nut's state reaches 0.12 in demo_1).
     let bounds = [
         smooth("demo_0", 4e-5, 4e-5),
-        // Post-onset maximum re-measured (0.548, was 0.12) with the bit-exact quat2mat, as for Can.
-        Bounds {
-            demo: "demo_1",
-            onset: Some(35),
-            pre_state: 6e-7,
-            pre_obs: 6e-7,
-            state: 1.1,
-            obs: 1e-2,
-        },
-        Bounds {
-            demo: "demo_2",
-            onset: Some(35),
-            pre_state: 2.5e-8,
-            pre_obs: 4e-7,
-            state: 4.5e-4,
-            obs: 3e-5,
-        },
+        // (Post-onset maxima, not bounded: see `Bounds`. demo_1's moved from 0.12 to 0.548 with
+        // the bit-exact quat2mat, as for Can.)
+        chaotic("demo_1", 35, 6e-7, 6e-7),
+        chaotic("demo_2", 35, 2.5e-8, 4e-7),
         smooth("demo_3", 6e-6, 6e-6),
         smooth("demo_4", 1e-13, 1.2e-7),
     ];
@@ -438,39 +425,31 @@ fn square_parity_traces() {
 fn tool_hang_parity_traces() {
     // state = [time, qpos 30, qvel 27]: robot, stand, frame, tool.
     let task = state_indices(30, 0..30, 0..27);
-    // Measured (task state before onset / whole episode; obs before onset / whole episode):
+    // Measured (task state before onset / whole episode; obs before onset / whole episode), with
+    // the OSC by numpy's SVD pseudo-inverses, then [since issue 15: Cholesky solves]:
     //   demo_0 noisy, random:    9.2e-6;           9.2e-6 (robot0_joint_vel)
+    //                            [8.1e-6;          8.1e-6]
     //   demo_1 noisy, steer:     2.2e-7 / 4.8e-1;  2.4e-7 / 8.3e-3 (robot0_gripper_qvel)
+    //                            [2.2e-7 / 2.4e-1; 2.4e-7 / 4.7e-3]
     //   demo_2 reset_to, steer:  1.9e-8 / 4.0e-4;  3.0e-7 / 7.6e-6 (tool_quat)
+    //                            [8.0e-15 / 1.04;  3.0e-7 / 2.5e-2]
     //   demo_3 reset_to, random: 2.6e-7;           3.3e-7 (frame_to_robot0_eef_quat)
+    //                            [1.1e-12;         3.0e-7]
     //   demo_4 reset_to, probe (frame in the stand, tool hung on the hook; frame_is_assembled,
-    //          tool_on_frame and success all replayed): 1.4e-6; 2.7e-7
+    //          tool_on_frame and success all replayed): 1.4e-6; 2.7e-7 [1.5e-6; 2.7e-7]
     // obs0 ≤ 1.8e-7: the six float32 quaternions come from robosuite's float32 eigh (mat2quat),
     // reproduced to its rounding. demo_1/demo_2: the fingers touch the wrench's grip at step
     // 27/28, then push it over the table (hole rings hit the table at 36); through these contacts
     // the wrench's state diverges to 0.48 (demo_1).
     let bounds = [
         smooth("demo_0", 2e-5, 2e-5),
-        Bounds {
-            demo: "demo_1",
-            onset: Some(27),
-            pre_state: 5e-7,
-            pre_obs: 5e-7,
-            state: 1.0,
-            obs: 1.7e-2,
-        },
-        // Post-onset maxima re-measured (1.04 / 2.46e-2, were 4.0e-4 / 7.6e-6) with the bit-exact
-        // quat2mat: the wrench now tips the other way after the push. Before the onset the error
-        // fell to 8.2e-15 (was 1.9e-8). In robosuite's own physics order the same episode stays at
-        // 1.4e-13 until step 37 (`tool_hang_robosuite_order_replays_to_rounding`).
-        Bounds {
-            demo: "demo_2",
-            onset: Some(28),
-            pre_state: 4e-8,
-            pre_obs: 6e-7,
-            state: 2.1,
-            obs: 5e-2,
-        },
+        chaotic("demo_1", 27, 5e-7, 5e-7),
+        // (Post-onset maxima, not bounded: see `Bounds`. They moved to 1.04 / 2.46e-2, from
+        // 4.0e-4 / 7.6e-6, with the bit-exact quat2mat: the wrench now tips the other way after
+        // the push; before the onset the error fell to 8.2e-15, from 1.9e-8. In robosuite's own
+        // physics order the same episode stays at 1.4e-13 until step 37
+        // (`tool_hang_robosuite_order_replays_to_rounding`).)
+        chaotic("demo_2", 28, 4e-8, 6e-7),
         smooth("demo_3", 5e-7, 7e-7),
         smooth("demo_4", 3e-6, 6e-7),
     ];
