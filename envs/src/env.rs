@@ -324,7 +324,7 @@ impl RobosuiteEnv {
             let adapted = crate::foreign::adapt(xml, &assets_dir(), origin)
                 .and_then(|x| cap_sizes(&x, origin, &self.cfg))
                 .map_err(|message| SimError::Xml { origin: origin.to_string(), message })?;
-            let model = Arc::new(Model::from_xml_str(&adapted, assets_dir(), origin)?);
+            let model = Arc::new(compile_scene(&adapted, &assets_dir(), origin)?);
             self.install_model(model)?;
         }
         self.build_robot(start.controller_pose)?;
@@ -546,7 +546,29 @@ pub fn load_scene(cfg: &EnvConfig) -> SimResult<Model> {
         })?;
     }
     let dir = path.parent().expect("scene path has a directory");
-    Model::from_xml_str(&xml, dir, &origin)
+    compile_scene(&xml, dir, &origin)
+}
+
+/// Compiles a scene for simulation. Two changes to how MuJoCo computes it, neither of which
+/// changes a bit of the state (`envs/tests/fast_statistics.rs` replays episodes both ways, in
+/// both physics orders, on every task):
+///
+/// - The inertia-box fluid forces of the scenes' `<option density="1.2" viscosity="0.00002">`
+///   are computed by the sim layer instead of `mj_passive` ([`Model::take_over_fluid`]), bit for
+///   bit and ~3× cheaper (MuJoCo's `mj_applyFT` works on dense 3×nv Jacobians for every body
+///   with mass): ~8 % of a Lift env step saved.
+/// - MuJoCo's sensor stage is off ([`Model::set_sensors_enabled`]). The scenes' only sensors
+///   are the Panda gripper's `gripper0_force_ee`/`gripper0_torque_ee` (a `<force>` and a
+///   `<torque>` on the wrist F/T site, e.g. assets/scenes/lift.xml:149-152): robosuite 1.4.1
+///   reads them only into `SingleArm.recent_ee_forcetorques` (robots/single_arm.py:269,
+///   383-392), which only the Wipe task uses (wipe.py:332); no observation, reward or success
+///   of Lift/Can/Square/ToolHang reads them. Computing them costs an `mj_rnePostConstraint` per
+///   substep (~5 % of a Lift env step).
+fn compile_scene(xml: &str, dir: &Path, origin: &str) -> SimResult<Model> {
+    let mut model = Model::from_xml_str(xml, dir, origin)?;
+    model.take_over_fluid();
+    model.set_sensors_enabled(false);
+    Ok(model)
 }
 
 /// Adds `<contact><exclude>` pairs so the parked bodies touch neither the world nor each other.

@@ -132,14 +132,16 @@ impl Data {
         unsafe { self.ptr.as_mut() }
     }
 
+    /// Runs `f` on this model and data (they belong together: Data::new), turning a fatal MuJoCo
+    /// error into `Err`. `f` must only make MuJoCo calls on the pair it is given.
     fn call(
         &mut self,
         name: &'static str,
-        f: unsafe extern "C-unwind" fn(*const sys::mjModel, *mut sys::mjData),
+        f: unsafe fn(&Model, *mut sys::mjData),
     ) -> SimResult<()> {
-        let (m, d) = (self.model.ffi(), self.ptr.as_ptr());
+        let (model, d) = (&*self.model, self.ptr.as_ptr());
         // SAFETY: model and data belong together (Data::new) and are valid.
-        match handlers::guard(|| unsafe { f(m, d) }) {
+        match handlers::guard(|| unsafe { f(model, d) }) {
             Ok(()) => Ok(()),
             Err(message) => {
                 // The unwind skipped MuJoCo's stack bookkeeping: reset to a consistent state.
@@ -149,21 +151,35 @@ impl Data {
         }
     }
 
-    /// One full physics step (`mj_step`).
+    /// One full physics step (`mj_step`). With the fluid taken over
+    /// ([`Model::take_over_fluid`], which only does so for the Euler and implicit integrators)
+    /// it is `step1` + `step2`, which is what `mj_step` computes for those integrators
+    /// (engine_forward.c:742-823: the same stages in the same order; `mj_step1` also evaluates
+    /// the energy, which clears it when disabled).
     pub fn step(&mut self) -> SimResult<()> {
-        self.call("mj_step", sys::mj_step)
+        if self.model.fluid().is_none() {
+            return self.call("mj_step", |m, d| unsafe { sys::mj_step(m.ffi(), d) });
+        }
+        self.step1()?;
+        self.step2()
     }
     /// First half of a step: position and velocity dependent computations (`mj_step1`).
     pub fn step1(&mut self) -> SimResult<()> {
-        self.call("mj_step1", sys::mj_step1)
+        if self.model.fluid().is_none() {
+            return self.call("mj_step1", |m, d| unsafe { sys::mj_step1(m.ffi(), d) });
+        }
+        self.call("mj_step1", step1_with_fluid)
     }
     /// Second half of a step: forces, acceleration and integration (`mj_step2`).
     pub fn step2(&mut self) -> SimResult<()> {
-        self.call("mj_step2", sys::mj_step2)
+        self.call("mj_step2", |m, d| unsafe { sys::mj_step2(m.ffi(), d) })
     }
     /// Forward dynamics without integration (`mj_forward`).
     pub fn forward(&mut self) -> SimResult<()> {
-        self.call("mj_forward", sys::mj_forward)
+        if self.model.fluid().is_none() {
+            return self.call("mj_forward", |m, d| unsafe { sys::mj_forward(m.ffi(), d) });
+        }
+        self.call("mj_forward", forward_with_fluid)
     }
 
     /// Back to `qpos0`, zero velocity, time 0, warning counters cleared (`mj_resetData`).
@@ -361,5 +377,62 @@ impl Data {
             let c = unsafe { &*base.add(i) };
             Contact { geom1: c.geom1 as usize, geom2: c.geom2 as usize, dist: c.dist, pos: c.pos }
         })
+    }
+}
+
+/// `mj_step1` (engine_forward.c:780-796) with the fluid forces this layer computes added right
+/// after `mj_fwdVelocity`, where `mj_passive` would have added them (see `sim/fluid.rs`).
+///
+/// # Safety
+/// `d` belongs to `model`, which has taken over its fluid.
+unsafe fn step1_with_fluid(model: &Model, d: *mut sys::mjData) {
+    let m = model.ffi();
+    unsafe {
+        sys::mj_checkPos(m, d);
+        sys::mj_checkVel(m, d);
+        sys::mj_fwdPosition(m, d);
+        sys::mj_sensorPos(m, d);
+        sys::mj_energyPos(m, d);
+        velocity_with_fluid(model, d);
+        sys::mj_sensorVel(m, d);
+        sys::mj_energyVel(m, d);
+        if let Some(cb) = *std::ptr::addr_of!(sys::mjcb_control) {
+            cb(m, d);
+        }
+    }
+}
+
+/// `mj_forward` = `mj_forwardSkip(mjSTAGE_NONE, 0)` (engine_forward.c:693-731) with the fluid
+/// forces added after `mj_fwdVelocity`: the position and velocity stages here, then
+/// `mj_forwardSkip(mjSTAGE_VEL, 0)` for the rest (control callback, actuation, acceleration,
+/// constraint solve, acceleration sensors).
+///
+/// # Safety
+/// As [`step1_with_fluid`].
+unsafe fn forward_with_fluid(model: &Model, d: *mut sys::mjData) {
+    let m = model.ffi();
+    unsafe {
+        let energy = (*m).opt.enableflags & sys::mjtEnableBit_::mjENBL_ENERGY as i32 != 0;
+        sys::mj_fwdPosition(m, d);
+        sys::mj_sensorPos(m, d);
+        if energy {
+            sys::mj_energyPos(m, d);
+        }
+        velocity_with_fluid(model, d);
+        sys::mj_sensorVel(m, d);
+        if energy {
+            sys::mj_energyVel(m, d);
+        }
+        sys::mj_forwardSkip(m, d, sys::mjtStage_::mjSTAGE_VEL as i32, 0);
+    }
+}
+
+/// `mj_fwdVelocity`, then the fluid forces into `qfrc_passive`.
+unsafe fn velocity_with_fluid(model: &Model, d: *mut sys::mjData) {
+    unsafe {
+        sys::mj_fwdVelocity(model.ffi(), d);
+        if let Some(f) = model.fluid() {
+            f.apply(&mut *d);
+        }
     }
 }

@@ -4,6 +4,7 @@
 
 mod data;
 mod error;
+mod fluid;
 pub mod handlers;
 mod model;
 pub mod xml;

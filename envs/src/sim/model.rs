@@ -7,6 +7,7 @@ use std::ptr::NonNull;
 use mujoco_sys as sys;
 
 use super::error::{SimError, SimResult};
+use super::fluid::BoxFluid;
 use super::{handlers, xml};
 
 /// Kinds of named objects we look up.
@@ -50,6 +51,8 @@ impl ObjKind {
 pub struct Model {
     ptr: NonNull<sys::mjModel>,
     origin: String,
+    /// The fluid model computed by this layer instead of `mj_passive` ([`Model::take_over_fluid`]).
+    fluid: Option<Box<BoxFluid>>,
 }
 
 // SAFETY: MuJoCo only reads mjModel during simulation (`const mjModel*` everywhere), and this
@@ -128,7 +131,7 @@ impl Model {
         };
         match loaded {
             Ok(ptr) => match NonNull::new(ptr) {
-                Some(ptr) => Ok(Model { ptr, origin }),
+                Some(ptr) => Ok(Model { ptr, origin, fluid: None }),
                 None => Err(SimError::Load { origin, message: message(&err) }),
             },
             Err(fatal) => Err(SimError::Load { origin, message: fatal }),
@@ -294,6 +297,65 @@ impl Model {
         self.raw().stat.meaninertia
     }
 
+    /// Whether MuJoCo computes sensor data (`mjDSBL_SENSOR` clear).
+    pub fn sensors_enabled(&self) -> bool {
+        self.raw().opt.disableflags & sys::mjtDisableBit_::mjDSBL_SENSOR as i32 == 0
+    }
+
+    /// Turns MuJoCo's sensor stage on or off (`mjDSBL_SENSOR`, new in 2.2.2): `mj_sensorPos`,
+    /// `mj_sensorVel` and `mj_sensorAcc` return at once, so `sensordata` stays zero and, for
+    /// force/torque sensors, `mj_rnePostConstraint` is skipped (`cacc`, `cfrc_int`, `cfrc_ext`
+    /// stay zero). Nothing else in MuJoCo reads those (engine_sensor.c is their only consumer;
+    /// engine_core_smooth.c:1771-1936 writes them), so the state evolves bit for bit as with
+    /// sensors on. Takes `&mut self`: only a model not yet shared can change.
+    pub fn set_sensors_enabled(&mut self, on: bool) {
+        let bit = sys::mjtDisableBit_::mjDSBL_SENSOR as i32;
+        // SAFETY: &mut self: no Data or other thread can be reading this model.
+        let opt = unsafe { &mut self.ptr.as_mut().opt };
+        if on {
+            opt.disableflags &= !bit;
+        } else {
+            opt.disableflags |= bit;
+        }
+    }
+
+    /// Moves the inertia-box fluid forces (`<option density viscosity wind>`) out of MuJoCo's
+    /// `mj_passive` into this layer, which computes them bit for bit as MuJoCo 2.2.2 does but
+    /// only over the dofs each body's force reaches (see `sim/fluid.rs`). The model's density and
+    /// viscosity become zero; [`Data::step1`](super::Data::step1), [`Data::forward`](super::Data::forward)
+    /// and [`Data::step`](super::Data::step) add the forces after `mj_fwdVelocity`. Returns
+    /// whether it did: not for a model without fluid, with ellipsoid-model geoms, or with the
+    /// RK4 integrator (whose `mj_step` runs `mj_forward` internally, out of our reach).
+    /// Takes `&mut self`: only a model not yet shared can change.
+    pub fn take_over_fluid(&mut self) -> bool {
+        let opt = &self.raw().opt;
+        let (density, viscosity, wind) = (opt.density, opt.viscosity, opt.wind);
+        let euler_or_implicit = opt.integrator != sys::mjtIntegrator_::mjINT_RK4 as i32;
+        if self.fluid.is_some() || !(density > 0.0 || viscosity > 0.0) || !euler_or_implicit {
+            return false;
+        }
+        // SAFETY: valid model; the table only reads it.
+        let Some(fluid) = (unsafe { BoxFluid::build(self.raw(), density, viscosity, wind) }) else {
+            return false;
+        };
+        // SAFETY: &mut self: no Data or other thread can be reading this model.
+        let opt = unsafe { &mut self.ptr.as_mut().opt };
+        opt.density = 0.0;
+        opt.viscosity = 0.0;
+        self.fluid = Some(Box::new(fluid));
+        true
+    }
+
+    /// Whether this layer computes the model's fluid forces ([`Model::take_over_fluid`]).
+    pub fn fluid_taken_over(&self) -> bool {
+        self.fluid.is_some()
+    }
+
+    /// The fluid model this layer computes, if it took it over.
+    pub(super) fn fluid(&self) -> Option<&BoxFluid> {
+        self.fluid.as_deref()
+    }
+
     /// A private copy of this model with some physical parameters changed, then
     /// `mj_setConst` to recompute what the compiler derives from them (subtree masses, inverse
     /// weights, statistics). This is how a task re-sizes an object per episode without
@@ -308,7 +370,7 @@ impl Model {
                 .ok()
                 .and_then(NonNull::new)
                 .ok_or_else(|| SimError::Alloc { model: self.origin.clone() })?;
-        let mut model = Model { ptr: copy, origin: self.origin.clone() };
+        let mut model = Model { ptr: copy, origin: self.origin.clone(), fluid: None };
         f(&mut ModelEditor { model: &mut model })?;
         // SAFETY: a scratch mjData for the copy; mj_setConst only reads/writes the pair.
         let m = model.ptr.as_ptr();
@@ -321,6 +383,15 @@ impl Model {
             sys::mj_deleteData(d);
             true
         });
+        // The copy inherits the zeroed density/viscosity; rebuild the fluid table from its
+        // (possibly edited) masses and inertias.
+        if let Some(f) = &self.fluid {
+            let (density, viscosity, wind) = f.params();
+            // SAFETY: valid model; the table only reads it.
+            model.fluid =
+                unsafe { BoxFluid::build(model.raw(), density, viscosity, wind) }.map(Box::new);
+            assert!(model.fluid.is_some(), "edits cannot introduce ellipsoid fluid geoms");
+        }
         match result {
             Ok(true) => Ok(model),
             Ok(false) => Err(SimError::Alloc { model: model.origin.clone() }),
