@@ -1,6 +1,10 @@
 //! `dgn bench env`: single-thread env steps/s under random actions, against the raw cost of the
-//! 25 `mj_step`s an env step contains, on the same model and from the same state.
+//! 25 `mj_step`s an env step contains, on the same scene and from the same state, as MuJoCo
+//! computes them unaided (its own fluid model and sensors: `envs::env::load_scene_unaided`). The
+//! env's own scene computes the same physics bit for bit with less work (`envs::load_scene`), so
+//! the env step can cost less than 25 raw steps.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use envs::sim::Data;
@@ -15,7 +19,8 @@ pub struct EnvBench {
     pub env_steps_per_s: f64,
     pub env_step_us: f64,
     pub mj_step_us: f64,
-    /// env step time / (25 × raw mj_step time).
+    /// env step time / (25 × raw mj_step time); below 1 where the env's exact shortcuts save
+    /// more than the controller costs.
     pub overhead_ratio: f64,
     pub mean_contacts: f64,
     /// Mean wall time of a randomised `reset(seed)` (Lift re-sizes its cube: a model copy).
@@ -60,9 +65,11 @@ pub fn bench_env(
             return Err(format!("{task}: simulation became unstable at bench step {i}"));
         }
     }
-    // Raw physics on the same model from a fresh reset state.
+    // Raw physics on the same scene, as MuJoCo runs it unaided, from a fresh reset state (Lift:
+    // the scene's cube size, not the episode's).
     env.reset(seed).map_err(|e| e.to_string())?;
-    let mut data = Data::new(env.model().clone()).map_err(|e| e.to_string())?;
+    let unaided = envs::env::load_scene_unaided(env.config()).map_err(|e| e.to_string())?;
+    let mut data = Data::new(Arc::new(unaided)).map_err(|e| e.to_string())?;
     data.set_state(&env.state()).map_err(|e| e.to_string())?;
     let ids = env.robot().ids.clone();
     let hold: Vec<f64> = ids.arm_qpos.iter().map(|&i| data.qpos()[i]).collect();

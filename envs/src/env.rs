@@ -534,6 +534,22 @@ impl RobosuiteEnv {
 
 /// Loads `cfg.task`'s scene with the configured contact capacity.
 pub fn load_scene(cfg: &EnvConfig) -> SimResult<Model> {
+    let (xml, path) = scene_xml(cfg)?;
+    let dir = path.parent().expect("scene path has a directory");
+    compile_scene(&xml, dir, &path.display().to_string())
+}
+
+/// The scene [`load_scene`] builds, compiled as MuJoCo runs it unaided: with its own fluid model
+/// and sensor stage (see [`compile_scene`]). The same physics, bit for bit, only slower: a
+/// reference for benchmarks and tests.
+pub fn load_scene_unaided(cfg: &EnvConfig) -> SimResult<Model> {
+    let (xml, path) = scene_xml(cfg)?;
+    let dir = path.parent().expect("scene path has a directory");
+    Model::from_xml_str(&xml, dir, &path.display().to_string())
+}
+
+/// `cfg.task`'s scene XML with the configured capacity and parked-object contacts, and its path.
+fn scene_xml(cfg: &EnvConfig) -> SimResult<(String, PathBuf)> {
     let path = assets_dir().join(cfg.task.scene());
     let xml = std::fs::read_to_string(&path)
         .map_err(|source| SimError::Io { path: path.clone(), source })?;
@@ -545,8 +561,7 @@ pub fn load_scene(cfg: &EnvConfig) -> SimResult<Model> {
             SimError::Xml { origin: origin.clone(), message: "no closing </mujoco> tag".into() }
         })?;
     }
-    let dir = path.parent().expect("scene path has a directory");
-    compile_scene(&xml, dir, &origin)
+    Ok((xml, path))
 }
 
 /// Compiles a scene for simulation. Two changes to how MuJoCo computes it, neither of which

@@ -12,21 +12,14 @@ use std::sync::Arc;
 
 use envs::experts::{self, Style};
 use envs::sim::Model;
-use envs::{assets_dir, EnvConfig, PhysicsOrder, RobosuiteEnv, TaskKind};
+use envs::{EnvConfig, PhysicsOrder, RobosuiteEnv, TaskKind};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
-/// The task's scene compiled as MuJoCo would run it unaided: its own fluid model and sensors,
-/// at the contact capacity [`EnvConfig::new`] gives (`<size>` is the only edit).
+/// The task's scene as [`envs::load_scene`] builds it, but with MuJoCo computing the fluid and
+/// the sensors itself.
 fn stock_model(cfg: &EnvConfig) -> Arc<Model> {
-    let path = assets_dir().join(cfg.task.scene());
-    let xml = std::fs::read_to_string(&path).unwrap();
-    let size = r#"<size nconmax="5000" njmax="5000" />"#;
-    assert!(xml.contains(size), "{}: unexpected <size>", path.display());
-    let capped = format!(r#"<size nconmax="{}" njmax="{}" />"#, cfg.nconmax, cfg.njmax);
-    let xml = xml.replace(size, &capped);
-    let model =
-        Model::from_xml_str(&xml, path.parent().unwrap(), &path.display().to_string()).unwrap();
+    let model = envs::env::load_scene_unaided(cfg).unwrap();
     assert!(model.sensors_enabled() && !model.fluid_taken_over());
     Arc::new(model)
 }

@@ -54,6 +54,8 @@ pub(super) struct BoxFluid {
     viscosity: f64,
     wind: [f64; 3],
     bodies: Vec<FluidBody>,
+    /// The dofs outside at least one body's chain: those `mj_applyFT` adds `+0.0` to.
+    zeroed: Vec<usize>,
 }
 
 fn max(a: f64, b: f64) -> f64 {
@@ -82,7 +84,7 @@ impl BoxFluid {
         let ati = |p: *const i32, i: usize| unsafe { *p.add(i) } as usize;
         let mut bodies = Vec::new();
         if !(viscosity > 0.0 || density > 0.0) {
-            return Some(BoxFluid { density, viscosity, wind, bodies });
+            return Some(BoxFluid { density, viscosity, wind, bodies, zeroed: Vec::new() });
         }
         for i in 1..nbody {
             let mass = at(m.body_mass, i);
@@ -137,7 +139,8 @@ impl BoxFluid {
                 others,
             });
         }
-        Some(BoxFluid { density, viscosity, wind, bodies })
+        let zeroed = (0..nv).filter(|j| bodies.iter().any(|b| b.others.contains(j))).collect();
+        Some(BoxFluid { density, viscosity, wind, bodies, zeroed })
     }
 
     pub(super) fn params(&self) -> (f64, f64, [f64; 3]) {
@@ -197,37 +200,52 @@ impl BoxFluid {
                 let t = cross([cd[0], cd[1], cd[2]], offset);
                 let jp = [cd[3] + t[0], cd[4] + t[1], cd[5] + t[2]];
                 let jr = [cd[0], cd[1], cd[2]];
-                // mju_mulMatTVec: zero, then rows with a nonzero multiplier, in order.
-                let (mut qf, mut qt) = (0.0, 0.0);
-                for r in 0..3 {
-                    if force[r] != 0.0 {
-                        qf += jp[r] * force[r];
-                    }
-                }
-                for r in 0..3 {
-                    if torque[r] != 0.0 {
-                        qt += jr[r] * torque[r];
-                    }
-                }
+                let (qf, qt) = (mul_mat_t_vec(&jp, &force), mul_mat_t_vec(&jr, &torque));
                 let q = &mut *qfrc.add(da);
                 *q += qf;
                 *q += qt;
             }
-            // The columns outside the chain: mju_mulMatTVec over mj_jac's zeros.
-            let (mut zf, mut zt) = (0.0, 0.0);
-            for &f in force.iter().filter(|&&f| f != 0.0) {
-                zf += 0.0 * f;
-            }
-            for &t in torque.iter().filter(|&&t| t != 0.0) {
-                zt += 0.0 * t;
-            }
-            for &j in &b.others {
-                let q = &mut *qfrc.add(j);
-                *q += zf;
-                *q += zt;
+            // The columns outside the chain: mju_mulMatTVec over mj_jac's zeros gives +0.0 for a
+            // finite force, whose addition is deferred (below); NaN otherwise, added here.
+            if !force.iter().chain(&torque).all(|x| x.is_finite()) {
+                let (mut zf, mut zt) = (0.0, 0.0);
+                for &f in force.iter().filter(|&&f| f != 0.0) {
+                    zf += 0.0 * f;
+                }
+                for &t in torque.iter().filter(|&&t| t != 0.0) {
+                    zt += 0.0 * t;
+                }
+                for &j in &b.others {
+                    let q = &mut *qfrc.add(j);
+                    *q += zf;
+                    *q += zt;
+                }
             }
         }
+        // The deferred `+= +0.0`s. Adding +0.0 commutes with any other addition in IEEE
+        // arithmetic ((x + 0) + q = (x + q) + 0 for every x, q, signed zeros, infinities and NaNs
+        // included) and is idempotent, so one per dof that received any equals them all in
+        // MuJoCo's order: its only effect is turning a -0.0 into +0.0.
+        for &j in &self.zeroed {
+            *qfrc.add(j) += 0.0;
+        }
     }
+}
+
+/// One column of mju_mulMatTVec(3 rows): zero, then `+= mat[r] * vec[r]` for the rows with a
+/// nonzero multiplier, in order.
+#[inline(always)]
+fn mul_mat_t_vec(col: &[f64; 3], vec: &[f64; 3]) -> f64 {
+    if vec[0] != 0.0 && vec[1] != 0.0 && vec[2] != 0.0 {
+        return 0.0 + col[0] * vec[0] + col[1] * vec[1] + col[2] * vec[2];
+    }
+    let mut q = 0.0;
+    for r in 0..3 {
+        if vec[r] != 0.0 {
+            q += col[r] * vec[r];
+        }
+    }
+    q
 }
 
 fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
