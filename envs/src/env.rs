@@ -564,9 +564,9 @@ fn scene_xml(cfg: &EnvConfig) -> SimResult<(String, PathBuf)> {
     Ok((xml, path))
 }
 
-/// Compiles a scene for simulation. Two changes to how MuJoCo computes it, neither of which
-/// changes a bit of the state (`envs/tests/fast_statistics.rs` replays episodes both ways, in
-/// both physics orders, on every task):
+/// Compiles a scene for simulation. Three changes to how MuJoCo computes it, none of which
+/// changes a bit of the state (`envs/tests/fast_statistics.rs` replays episodes against MuJoCo
+/// alone, in both physics orders, on every task):
 ///
 /// - The inertia-box fluid forces of the scenes' `<option density="1.2" viscosity="0.00002">`
 ///   are computed by the sim layer instead of `mj_passive` ([`Model::take_over_fluid`]), bit for
@@ -579,10 +579,15 @@ fn scene_xml(cfg: &EnvConfig) -> SimResult<(String, PathBuf)> {
 ///   383-392), which only the Wipe task uses (wipe.py:332); no observation, reward or success
 ///   of Lift/Can/Square/ToolHang reads them. Computing them costs an `mj_rnePostConstraint` per
 ///   substep (~5 % of a Lift env step).
+/// - The contact filter skips the narrowphase of box–mesh geom pairs that are more than the
+///   margin plus 1 mm apart ([`Model::skip_separated_box_mesh_pairs`]), which MuJoCo runs
+///   through libccd's MPR only to find no contact (the table against every robot link near it):
+///   ~6 % of a Lift env step.
 fn compile_scene(xml: &str, dir: &Path, origin: &str) -> SimResult<Model> {
     let mut model = Model::from_xml_str(xml, dir, origin)?;
     model.take_over_fluid();
     model.set_sensors_enabled(false);
+    model.skip_separated_box_mesh_pairs();
     Ok(model)
 }
 

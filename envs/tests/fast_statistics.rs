@@ -1,14 +1,15 @@
 //! Fidelity of the default physics order (`PhysicsOrder::Fast`: `mj_step1` → OSC → `mj_step2`,
 //! the OSC by Cholesky solves) and of the sim layer's exact shortcuts (the fluid forces computed
-//! outside `mj_passive`, MuJoCo's sensor stage off).
+//! outside `mj_passive`, MuJoCo's sensor stage off, separated box–mesh pairs skipped by the
+//! contact filter).
 //!
 //! - The shortcuts change no bit: whole episodes replay bit for bit against an env on the stock
-//!   model, where MuJoCo computes the fluid and the sensors itself.
+//!   model run by MuJoCo alone (its own fluid model, sensors and built-in contact filter).
 //! - Fast differs from robosuite's own order at rounding level (the parity traces in
 //!   `parity.rs` bound it before each chaotic contact onset); over many episodes it must give the
 //!   same task statistics.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use envs::experts::{self, Style};
 use envs::sim::Model;
@@ -16,36 +17,73 @@ use envs::{EnvConfig, PhysicsOrder, RobosuiteEnv, TaskKind};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
+/// The tests of this file run one at a time: the bit-identity test switches MuJoCo's
+/// process-wide contact-filter callback off for its reference runs.
+static SERIAL: Mutex<()> = Mutex::new(());
+
 /// The task's scene as [`envs::load_scene`] builds it, but with MuJoCo computing the fluid and
-/// the sensors itself.
+/// the sensors itself, and no contact-filter shortcut.
 fn stock_model(cfg: &EnvConfig) -> Arc<Model> {
     let model = envs::env::load_scene_unaided(cfg).unwrap();
-    assert!(model.sensors_enabled() && !model.fluid_taken_over());
+    assert!(
+        model.sensors_enabled()
+            && !model.fluid_taken_over()
+            && !model.skips_separated_box_mesh_pairs()
+    );
     Arc::new(model)
 }
 
 /// Bit patterns of everything an episode carries forward or reports: time, qpos, qvel, the
-/// solver warm start, and every observation.
+/// solver warm start, the controls, the contact count, and every observation.
 fn bits(env: &RobosuiteEnv, obs: &envs::Obs) -> Vec<u64> {
     let d = env.data();
     let mut v: Vec<u64> = env.state().iter().map(|x| x.to_bits()).collect();
     v.extend(d.qacc_warmstart().iter().map(|x| x.to_bits()));
     v.extend(d.ctrl().iter().map(|x| x.to_bits()));
+    v.push(d.ncon() as u64);
     for (_, o) in obs.iter() {
         v.extend(o.iter().map(|x| x.to_bits()));
     }
     v
 }
 
-/// Envs on the stock model and on [`envs::load_scene`]'s (fluid taken over, sensors off), in both
-/// physics orders and on every task, driven by the same actions (the ph expert's, decided on the
-/// stock env, then uniform random ones for flailing contacts), stay bit-identical after every
-/// step: state, warm start, controls and observations. The episodes include the grasps and lifts
-/// (Lift's cube is lifted by step ~50, Can's can by ~60; Square's and ToolHang's first grasps come
-/// at ~70 and ~100), i.e. contacts and contact-rich solver work on every task, and Lift's
-/// per-episode cube re-sizing (a model edited after the takeover).
+/// One episode of `steps` ph-expert actions then 20 uniform random ones (flailing contacts),
+/// recording actions, per-step bits (reset first) and labels.
+type Trace = (Vec<[f64; 7]>, Vec<Vec<u64>>, Vec<(f64, bool)>);
+
+fn expert_trace(env: &mut RobosuiteEnv, seed: u64, steps: usize) -> Trace {
+    let o = env.reset(seed).unwrap();
+    let (mut acts, mut bs, mut labels) = (Vec::new(), vec![bits(env, &o)], Vec::new());
+    let mut ex = experts::expert(env.config().task, Style::Ph);
+    ex.reset(env, &mut experts::episode_rng(seed));
+    let mut rng = StdRng::seed_from_u64(seed);
+    for t in 0..steps + 20 {
+        let a: [f64; 7] = if t < steps {
+            ex.act(env)
+        } else {
+            std::array::from_fn(|_| rng.random_range(-1.0..1.0))
+        };
+        let s = env.step(&a).unwrap();
+        assert!(!s.unstable);
+        acts.push(a);
+        bs.push(bits(env, &s.obs));
+        labels.push((s.reward, s.success));
+    }
+    (acts, bs, labels)
+}
+
+/// Envs on [`envs::load_scene`]'s model (fluid taken over, sensors off, separated box–mesh pairs
+/// skipped) replay, in both physics orders and on every task, the episodes MuJoCo computes alone
+/// (the stock model, MuJoCo's built-in contact filter: the process-wide callback unset for these
+/// reference runs) bit for bit after every step: state, warm start, controls, contact count and
+/// observations. The episodes (the ph expert's actions, decided on the reference run, then 20
+/// random ones) include the grasps and lifts (Lift's cube is lifted by step ~50, Can's can by
+/// ~60; Square's and ToolHang's first grasps come at ~70 and ~100), i.e. contacts and
+/// contact-rich solver work on every task, and Lift's per-episode cube re-sizing (a model edited
+/// after the shortcuts were set up).
 #[test]
-fn fluid_and_sensor_takeover_is_bit_identical() {
+fn exact_shortcuts_are_bit_identical() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     for (task, steps, seeds) in [
         (TaskKind::Lift, 70, 0..3),
         (TaskKind::Can, 90, 0..1),
@@ -59,33 +97,32 @@ fn fluid_and_sensor_takeover_is_bit_identical() {
                 terminate_on_success: false,
                 ..EnvConfig::new(task)
             };
-            let mut stock = RobosuiteEnv::with_model(cfg.clone(), stock_model(&cfg)).unwrap();
             let mut ours = RobosuiteEnv::new(cfg.clone()).unwrap();
             assert!(ours.model().fluid_taken_over() && !ours.model().sensors_enabled());
+            assert!(ours.model().skips_separated_box_mesh_pairs());
+            let mut stock = RobosuiteEnv::with_model(cfg.clone(), stock_model(&cfg)).unwrap();
             for seed in seeds.clone() {
-                let (o1, o2) = (stock.reset(seed).unwrap(), ours.reset(seed).unwrap());
-                assert_eq!(bits(&stock, &o1), bits(&ours, &o2), "{task} {physics:?} seed {seed}");
-                let mut ex = experts::expert(task, Style::Ph);
-                ex.reset(&stock, &mut experts::episode_rng(seed));
-                let mut rng = StdRng::seed_from_u64(seed);
-                for t in 0..steps + 20 {
-                    let a: [f64; 7] = if t < steps {
-                        ex.act(&stock)
-                    } else {
-                        std::array::from_fn(|_| rng.random_range(-1.0..1.0))
-                    };
-                    let (s1, s2) = (stock.step(&a).unwrap(), ours.step(&a).unwrap());
-                    assert!(!s1.unstable);
+                // SAFETY: no other test of this binary runs meanwhile (SERIAL), and the envs
+                // above were loaded, so the sim layer's one-time setup will not reinstall it.
+                let filter = unsafe { mujoco_sys::mjcb_contactfilter };
+                assert!(filter.is_some(), "the sim layer installs its contact filter");
+                unsafe { mujoco_sys::mjcb_contactfilter = None };
+                let (acts, reference, labels) = expert_trace(&mut stock, seed, steps);
+                unsafe { mujoco_sys::mjcb_contactfilter = filter };
+                let o = ours.reset(seed).unwrap();
+                assert_eq!(bits(&ours, &o), reference[0], "{task} {physics:?} seed {seed} reset");
+                for (t, a) in acts.iter().enumerate() {
+                    let s = ours.step(a).unwrap();
                     assert_eq!(
-                        bits(&stock, &s1.obs),
-                        bits(&ours, &s2.obs),
+                        bits(&ours, &s.obs),
+                        reference[t + 1],
                         "{task} {physics:?} seed {seed}: differs after step {t}"
                     );
-                    assert_eq!((s1.reward, s1.success), (s2.reward, s2.success));
+                    assert_eq!((s.reward, s.success), labels[t]);
                 }
                 eprintln!(
                     "{task} {physics:?} seed {seed}: {} steps bit-identical, {} contacts at the end",
-                    steps + 20,
+                    acts.len(),
                     ours.data().ncon()
                 );
             }
@@ -166,5 +203,29 @@ fn check_statistics(task: TaskKind, style: Style, n: u64) -> [(usize, f64); 2] {
 /// horizon 200, episodes end at the first success), seeds 0..200 under each order.
 #[test]
 fn lift_fast_order_matches_robosuite_statistics() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     check_statistics(TaskKind::Lift, Style::Ph, 200);
+}
+
+/// The same check on the other tasks, fewer seeds (ignored: minutes each in release; run with
+/// `cargo test --release -p envs --test fast_statistics -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn can_fast_order_matches_robosuite_statistics() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    check_statistics(TaskKind::Can, Style::Ph, 60);
+}
+
+#[test]
+#[ignore]
+fn square_fast_order_matches_robosuite_statistics() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    check_statistics(TaskKind::Square, Style::Ph, 60);
+}
+
+#[test]
+#[ignore]
+fn tool_hang_fast_order_matches_robosuite_statistics() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    check_statistics(TaskKind::ToolHang, Style::Ph, 20);
 }

@@ -4,7 +4,8 @@
 //! in the working directory. We install handlers once, before the first model load: a fatal error
 //! unwinds (through `C-unwind` entry points) back to the safe call that raised it, which turns it
 //! into [`SimError::Fatal`](super::SimError::Fatal); a warning is kept in a per-thread buffer that
-//! callers can drain with [`take_warnings`].
+//! callers can drain with [`take_warnings`]. The contact-filter callback is installed here too
+//! (see `sim/filter.rs`).
 
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr};
@@ -59,6 +60,8 @@ pub(crate) fn init() -> SimResult<()> {
         unsafe {
             mujoco_sys::mju_user_error = Some(on_error);
             mujoco_sys::mju_user_warning = Some(on_warning);
+            // MuJoCo's built-in contact filter plus an opt-in exact shortcut (sim/filter.rs).
+            mujoco_sys::mjcb_contactfilter = Some(super::filter::contact_filter);
         }
         Ok(())
     });

@@ -4,6 +4,7 @@
 
 mod data;
 mod error;
+mod filter;
 mod fluid;
 pub mod handlers;
 mod model;

@@ -8,7 +8,7 @@ use mujoco_sys as sys;
 
 use super::error::{SimError, SimResult};
 use super::fluid::BoxFluid;
-use super::{handlers, xml};
+use super::{filter, handlers, xml};
 
 /// Kinds of named objects we look up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -53,6 +53,8 @@ pub struct Model {
     origin: String,
     /// The fluid model computed by this layer instead of `mj_passive` ([`Model::take_over_fluid`]).
     fluid: Option<Box<BoxFluid>>,
+    /// Opted in to the contact filter's shortcut ([`Model::skip_separated_box_mesh_pairs`]).
+    filtered: bool,
 }
 
 // SAFETY: MuJoCo only reads mjModel during simulation (`const mjModel*` everywhere), and this
@@ -62,6 +64,9 @@ unsafe impl Sync for Model {}
 
 impl Drop for Model {
     fn drop(&mut self) {
+        if self.filtered {
+            filter::opt_out(self.ptr.as_ptr());
+        }
         // SAFETY: we own the pointer, allocated by mj_loadXML / mj_copyModel.
         unsafe { sys::mj_deleteModel(self.ptr.as_ptr()) }
     }
@@ -131,7 +136,7 @@ impl Model {
         };
         match loaded {
             Ok(ptr) => match NonNull::new(ptr) {
-                Some(ptr) => Ok(Model { ptr, origin, fluid: None }),
+                Some(ptr) => Ok(Model { ptr, origin, fluid: None, filtered: false }),
                 None => Err(SimError::Load { origin, message: message(&err) }),
             },
             Err(fatal) => Err(SimError::Load { origin, message: fatal }),
@@ -346,6 +351,22 @@ impl Model {
         true
     }
 
+    /// Lets the contact filter discard, without running the narrowphase, every box–mesh geom
+    /// pair whose mesh bounding sphere is more than the contact margin plus 1 mm away from the
+    /// box: MuJoCo would find no contact in such a pair, so nothing changes but the time (see
+    /// `sim/filter.rs`). Takes `&mut self`: only a model not yet simulated can opt in.
+    pub fn skip_separated_box_mesh_pairs(&mut self) {
+        if !self.filtered {
+            filter::opt_in(self.ptr.as_ptr());
+            self.filtered = true;
+        }
+    }
+
+    /// Whether the model opted in to [`Model::skip_separated_box_mesh_pairs`].
+    pub fn skips_separated_box_mesh_pairs(&self) -> bool {
+        self.filtered
+    }
+
     /// Whether this layer computes the model's fluid forces ([`Model::take_over_fluid`]).
     pub fn fluid_taken_over(&self) -> bool {
         self.fluid.is_some()
@@ -370,7 +391,8 @@ impl Model {
                 .ok()
                 .and_then(NonNull::new)
                 .ok_or_else(|| SimError::Alloc { model: self.origin.clone() })?;
-        let mut model = Model { ptr: copy, origin: self.origin.clone(), fluid: None };
+        let mut model =
+            Model { ptr: copy, origin: self.origin.clone(), fluid: None, filtered: false };
         f(&mut ModelEditor { model: &mut model })?;
         // SAFETY: a scratch mjData for the copy; mj_setConst only reads/writes the pair.
         let m = model.ptr.as_ptr();
@@ -391,6 +413,9 @@ impl Model {
             model.fluid =
                 unsafe { BoxFluid::build(model.raw(), density, viscosity, wind) }.map(Box::new);
             assert!(model.fluid.is_some(), "edits cannot introduce ellipsoid fluid geoms");
+        }
+        if self.filtered {
+            model.skip_separated_box_mesh_pairs();
         }
         match result {
             Ok(true) => Ok(model),
