@@ -579,15 +579,15 @@ fn scene_xml(cfg: &EnvConfig) -> SimResult<(String, PathBuf)> {
 ///   383-392), which only the Wipe task uses (wipe.py:332); no observation, reward or success
 ///   of Lift/Can/Square/ToolHang reads them. Computing them costs an `mj_rnePostConstraint` per
 ///   substep (~5 % of a Lift env step).
-/// - The contact filter skips the narrowphase of box–mesh geom pairs that are more than the
-///   margin plus 1 mm apart ([`Model::skip_separated_box_mesh_pairs`]), which MuJoCo runs
-///   through libccd's MPR only to find no contact (the table against every robot link near it):
-///   ~6 % of a Lift env step.
+/// - The contact filter skips the narrowphase of box–mesh and mesh–mesh geom pairs that are more
+///   than the margin plus 1 mm apart ([`Model::skip_separated_mesh_pairs`]), which MuJoCo runs
+///   through libccd's MPR only to find no contact (the table and the robot links near it or near
+///   each other): ~11 % of a Lift env step.
 fn compile_scene(xml: &str, dir: &Path, origin: &str) -> SimResult<Model> {
     let mut model = Model::from_xml_str(xml, dir, origin)?;
     model.take_over_fluid();
     model.set_sensors_enabled(false);
-    model.skip_separated_box_mesh_pairs();
+    model.skip_separated_mesh_pairs();
     Ok(model)
 }
 

@@ -1,6 +1,6 @@
 //! Fidelity of the default physics order (`PhysicsOrder::Fast`: `mj_step1` → OSC → `mj_step2`,
 //! the OSC by Cholesky solves) and of the sim layer's exact shortcuts (the fluid forces computed
-//! outside `mj_passive`, MuJoCo's sensor stage off, separated box–mesh pairs skipped by the
+//! outside `mj_passive`, MuJoCo's sensor stage off, separated mesh pairs skipped by the
 //! contact filter).
 //!
 //! - The shortcuts change no bit: whole episodes replay bit for bit against an env on the stock
@@ -26,9 +26,7 @@ static SERIAL: Mutex<()> = Mutex::new(());
 fn stock_model(cfg: &EnvConfig) -> Arc<Model> {
     let model = envs::env::load_scene_unaided(cfg).unwrap();
     assert!(
-        model.sensors_enabled()
-            && !model.fluid_taken_over()
-            && !model.skips_separated_box_mesh_pairs()
+        model.sensors_enabled() && !model.fluid_taken_over() && !model.skips_separated_mesh_pairs()
     );
     Arc::new(model)
 }
@@ -72,7 +70,7 @@ fn expert_trace(env: &mut RobosuiteEnv, seed: u64, steps: usize) -> Trace {
     (acts, bs, labels)
 }
 
-/// Envs on [`envs::load_scene`]'s model (fluid taken over, sensors off, separated box–mesh pairs
+/// Envs on [`envs::load_scene`]'s model (fluid taken over, sensors off, separated mesh pairs
 /// skipped) replay, in both physics orders and on every task, the episodes MuJoCo computes alone
 /// (the stock model, MuJoCo's built-in contact filter: the process-wide callback unset for these
 /// reference runs) bit for bit after every step: state, warm start, controls, contact count and
@@ -99,7 +97,7 @@ fn exact_shortcuts_are_bit_identical() {
             };
             let mut ours = RobosuiteEnv::new(cfg.clone()).unwrap();
             assert!(ours.model().fluid_taken_over() && !ours.model().sensors_enabled());
-            assert!(ours.model().skips_separated_box_mesh_pairs());
+            assert!(ours.model().skips_separated_mesh_pairs());
             let mut stock = RobosuiteEnv::with_model(cfg.clone(), stock_model(&cfg)).unwrap();
             for seed in seeds.clone() {
                 // SAFETY: no other test of this binary runs meanwhile (SERIAL), and the envs

@@ -1,22 +1,26 @@
 //! MuJoCo's contact filter (`mjcb_contactfilter`), with one exact shortcut for the models that
-//! opt in ([`super::Model::skip_separated_box_mesh_pairs`]).
+//! opt in ([`super::Model::skip_separated_mesh_pairs`]).
 //!
 //! For every geom pair that survives the broadphase, `mj_collideGeoms` (engine_collision_driver.c,
 //! 2.2 sources: lines 497-590) applies the contact filter, a bounding-sphere test, and then the
-//! narrowphase. A box against a mesh goes to `mjc_Convex` (libccd's MPR with support functions),
-//! and the bounding-sphere test is weak for a large flat box: the table's radius is 0.57 m, so
-//! every robot link near the table is run through MPR every substep, nearly always to find no
-//! contact (Lift under random actions: ~20 MPR calls per substep, 38 % of them box–mesh pairs
-//! with a centimetre or more of clearance; MPR and its support calls were ~20 % of an env step).
+//! narrowphase. Box–mesh and mesh–mesh pairs go to `mjc_Convex` (libccd's MPR over the meshes'
+//! vertices), and the bounding-sphere test is weak for a large flat box (the table's radius is
+//! 0.57 m) and for the elongated robot links, so most links near the table or near each other
+//! are run through MPR every substep, nearly always to find no contact: Lift under random
+//! actions makes ~20 MPR calls per substep (MPR and its support calls were ~20 % of an env step),
+//! and in 72 % of them the shapes are more than a millimetre apart by the test below.
 //!
-//! The shortcut discards a box–mesh pair when the mesh's bounding sphere (centre `geom_xpos`,
-//! radius `geom_rbound`: every vertex of the mesh lies within it) is farther than the contact
-//! margin plus 1 mm from the box. The two convex shapes are then disjoint with more than the
-//! margin between them, so the narrowphase would return no contact (MPR reports a penetration of
-//! the margin-inflated shapes only when the origin lies in their Minkowski difference; 1 mm of
-//! clearance is twelve orders of magnitude above its rounding), and a pair without contacts
-//! leaves no trace in `mjData`: discarding it changes no bit. `envs/tests/fast_statistics.rs`
-//! replays whole episodes of every task against models without the shortcut, bit for bit.
+//! The shortcut discards a box–mesh or mesh–mesh pair when one mesh's bounding sphere (centre
+//! `geom_xpos`, radius `geom_rbound`: every vertex lies within it) is farther than the contact
+//! margin plus 1 mm from the other geom's box: the box geom itself, or the box in the other
+//! mesh's frame that holds all its vertices (computed once from `mesh_vert`, the float vertices
+//! MuJoCo's support function reads). The convex hulls of the two vertex sets (what MPR collides)
+//! are then disjoint with more than the margin between them, so the narrowphase would return no
+//! contact (MPR reports a penetration of the margin-inflated shapes only when the origin lies in
+//! their Minkowski difference; 1 mm of clearance is twelve orders of magnitude above its
+//! rounding), and a pair without contacts leaves no trace in `mjData`: discarding it changes no
+//! bit. `envs/tests/fast_statistics.rs` replays whole episodes of every task against MuJoCo
+//! alone (its own built-in filter), bit for bit.
 //!
 //! The callback is process-wide, so it is installed once, before the first model exists
 //! ([`super::handlers`]), and for every other pair and model it is MuJoCo's built-in filter
@@ -33,41 +37,84 @@ use mujoco_sys as sys;
 /// Clearance beyond the margin that a discarded pair must have, metres.
 const CLEARANCE: f64 = 1e-3;
 
-/// Models (`mjModel` addresses) that opted in, and a generation counter bumped at every change
-/// so that the per-thread cache below never answers for a freed and reused address.
-static OPTED_IN: Mutex<Vec<usize>> = Mutex::new(Vec::new());
+/// Models (`mjModel` address, address of their [`MeshBoxes`]) that opted in, and a generation
+/// counter bumped at every change so that the per-thread cache below never answers for a freed
+/// and reused address.
+static OPTED_IN: Mutex<Vec<(usize, usize)>> = Mutex::new(Vec::new());
 static GENERATION: AtomicU64 = AtomicU64::new(0);
 
 thread_local! {
-    /// (generation, model address, opted in) of the last lookup on this thread.
-    static LAST: Cell<(u64, usize, bool)> = const { Cell::new((u64::MAX, 0, false)) };
+    /// (generation, model address, its MeshBoxes address or 0) of the last lookup on this thread.
+    static LAST: Cell<(u64, usize, usize)> = const { Cell::new((u64::MAX, 0, 0)) };
 }
 
-/// Opts a model in; it must not be simulated yet (called on a `&mut Model`).
-pub(super) fn opt_in(m: *const sys::mjModel) {
+/// Per geom, the axis-aligned box in the geom's frame that holds all its mesh vertices (centre,
+/// half sizes); `None` for other geoms.
+pub(super) struct MeshBoxes(Vec<Option<([f64; 3], [f64; 3])>>);
+
+impl MeshBoxes {
+    /// # Safety
+    /// `m` must be a valid model.
+    pub(super) unsafe fn build(m: &sys::mjModel) -> MeshBoxes {
+        const MESH: c_int = sys::mjtGeom_::mjGEOM_MESH as c_int;
+        // SAFETY: ids and address ranges from the model's own tables.
+        let boxes = (0..m.ngeom as usize)
+            .map(|g| unsafe {
+                if *m.geom_type.add(g) != MESH {
+                    return None;
+                }
+                let id = *m.geom_dataid.add(g) as usize;
+                let (adr, n) = (*m.mesh_vertadr.add(id) as usize, *m.mesh_vertnum.add(id) as usize);
+                let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+                for i in adr..adr + n {
+                    for k in 0..3 {
+                        let x = f64::from(*m.mesh_vert.add(3 * i + k));
+                        lo[k] = lo[k].min(x);
+                        hi[k] = hi[k].max(x);
+                    }
+                }
+                (n > 0).then(|| {
+                    let c = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+                    let h = std::array::from_fn(|k| 0.5 * (hi[k] - lo[k]));
+                    (c, h)
+                })
+            })
+            .collect();
+        MeshBoxes(boxes)
+    }
+}
+
+/// Opts a model in with its mesh boxes, which must stay alive and unmoved until [`opt_out`];
+/// the model must not be simulated yet (called on a `&mut Model`).
+pub(super) fn opt_in(m: *const sys::mjModel, boxes: &MeshBoxes) {
     let mut v = OPTED_IN.lock().unwrap_or_else(|e| e.into_inner());
-    v.push(m as usize);
+    v.push((m as usize, boxes as *const MeshBoxes as usize));
     GENERATION.fetch_add(1, Ordering::SeqCst);
 }
 
-/// Opts a model out before it is freed.
+/// Opts a model out before it (and its mesh boxes) are freed.
 pub(super) fn opt_out(m: *const sys::mjModel) {
     let mut v = OPTED_IN.lock().unwrap_or_else(|e| e.into_inner());
-    v.retain(|&p| p != m as usize);
+    v.retain(|&(p, _)| p != m as usize);
     GENERATION.fetch_add(1, Ordering::SeqCst);
 }
 
-fn opted_in(m: *const sys::mjModel) -> bool {
+/// The mesh boxes of an opted-in model.
+fn opted_in(m: *const sys::mjModel) -> Option<&'static MeshBoxes> {
     let gen = GENERATION.load(Ordering::SeqCst);
-    LAST.with(|last| {
-        let (g, p, answer) = last.get();
+    let table = LAST.with(|last| {
+        let (g, p, table) = last.get();
         if g == gen && p == m as usize {
-            return answer;
+            return table;
         }
-        let answer = OPTED_IN.lock().unwrap_or_else(|e| e.into_inner()).contains(&(m as usize));
-        last.set((gen, m as usize, answer));
-        answer
-    })
+        let v = OPTED_IN.lock().unwrap_or_else(|e| e.into_inner());
+        let table = v.iter().find(|e| e.0 == m as usize).map_or(0, |e| e.1);
+        last.set((gen, m as usize, table));
+        table
+    });
+    // SAFETY: registered tables live until their model opts out, which happens only once no
+    // Data of it exists, i.e. after any call of MuJoCo's on it (and so of this callback) ended.
+    (table != 0).then(|| unsafe { &*(table as *const MeshBoxes) })
 }
 
 /// The `mjcb_contactfilter` callback: 1 discards the pair, 0 lets MuJoCo collide it.
@@ -104,46 +151,68 @@ pub(super) unsafe extern "C-unwind" fn contact_filter(
         if filterparent && (weld1 == parent(weld2) || weld2 == parent(weld1)) {
             return 1;
         }
-        c_int::from(separated_box_mesh(mr, &*d, g1, g2) && opted_in(m))
+        c_int::from(separated(mr, &*d, g1, g2))
     }
 }
 
-/// Whether `g1`, `g2` are a box and a mesh with the mesh's bounding sphere more than the margin
-/// plus [`CLEARANCE`] away from the box.
-unsafe fn separated_box_mesh(m: &sys::mjModel, d: &sys::mjData, g1: usize, g2: usize) -> bool {
+/// Whether `g1`, `g2` are a box and a mesh, or two meshes, of an opted-in model, with more than
+/// the margin plus [`CLEARANCE`] between the (second) mesh's bounding sphere and the box or the
+/// (first) mesh's vertex box, in either order.
+unsafe fn separated(m: &sys::mjModel, d: &sys::mjData, g1: usize, g2: usize) -> bool {
     const BOX: c_int = sys::mjtGeom_::mjGEOM_BOX as c_int;
     const MESH: c_int = sys::mjtGeom_::mjGEOM_MESH as c_int;
     // SAFETY: geom ids in range of the model's arrays.
     unsafe {
         let (t1, t2) = (*m.geom_type.add(g1), *m.geom_type.add(g2));
-        let (b, g) = match (t1, t2) {
-            (BOX, MESH) => (g1, g2),
-            (MESH, BOX) => (g2, g1),
-            _ => return false,
-        };
+        if !matches!((t1, t2), (BOX, MESH) | (MESH, BOX) | (MESH, MESH)) {
+            return false;
+        }
         // With mjENBL_OVERRIDE the margin is o_margin (mj_assignMargin); keep MuJoCo's path.
         if m.opt.enableflags & sys::mjtEnableBit_::mjENBL_OVERRIDE as i32 != 0 {
             return false;
         }
-        let margin = (*m.geom_margin.add(b)).max(*m.geom_margin.add(g));
-        let r = *m.geom_rbound.add(g);
-        if r.is_nan() || r <= 0.0 {
+        let Some(boxes) = opted_in(m) else {
             return false;
-        }
+        };
+        let bound = (*m.geom_margin.add(g1)).max(*m.geom_margin.add(g2)) + CLEARANCE;
         let v3 = |p: *const f64, i: usize| [*p.add(3 * i), *p.add(3 * i + 1), *p.add(3 * i + 2)];
-        let (c, p, size) = (v3(d.geom_xpos, b), v3(d.geom_xpos, g), v3(m.geom_size, b));
-        let rot = d.geom_xmat.add(9 * b);
-        let q = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
-        let mut dist2 = 0.0;
-        for (k, half) in size.iter().enumerate() {
-            // Box-frame coordinate k: column k of the row-major rotation.
-            let local = *rot.add(k) * q[0] + *rot.add(3 + k) * q[1] + *rot.add(6 + k) * q[2];
-            let out = local.abs() - half;
-            if out > 0.0 {
-                dist2 += out * out;
+        // Distance from the bounding sphere of `g` to the box of `b` (half sizes `half` about
+        // the point `centre` of b's frame), beyond `bound`.
+        let clear = |b: usize, centre: [f64; 3], half: [f64; 3], g: usize| -> bool {
+            let r = *m.geom_rbound.add(g);
+            if r.is_nan() || r <= 0.0 {
+                return false;
             }
-        }
-        // dist2.is_finite() also rejects NaN: a diverging state keeps MuJoCo's own path.
-        dist2.is_finite() && dist2.sqrt() - r > margin + CLEARANCE
+            let rot = d.geom_xmat.add(9 * b);
+            let (pb, pg) = (v3(d.geom_xpos, b), v3(d.geom_xpos, g));
+            let mut dist2 = 0.0;
+            for (k, h) in half.iter().enumerate() {
+                // Frame coordinate k of pg − pb (column k of the row-major rotation), less the
+                // box centre's.
+                let local = *rot.add(k) * (pg[0] - pb[0])
+                    + *rot.add(3 + k) * (pg[1] - pb[1])
+                    + *rot.add(6 + k) * (pg[2] - pb[2])
+                    - centre[k];
+                let out = local.abs() - h;
+                if out > 0.0 {
+                    dist2 += out * out;
+                }
+            }
+            // NaN (a diverging state) compares false: MuJoCo's own path.
+            dist2.sqrt() - r > bound
+        };
+        let geom_box = |g: usize| (t1 == BOX && g == g1) || (t2 == BOX && g == g2);
+        let shape = |g: usize| {
+            if geom_box(g) {
+                Some(([0.0; 3], v3(m.geom_size, g)))
+            } else {
+                boxes.0.get(g).copied().flatten()
+            }
+        };
+        let test = |b: usize, g: usize| {
+            // A box geom is only tested against the other's sphere, never the reverse.
+            !geom_box(g) && shape(b).is_some_and(|(c, h)| clear(b, c, h, g))
+        };
+        test(g1, g2) || test(g2, g1)
     }
 }

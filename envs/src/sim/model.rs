@@ -53,8 +53,9 @@ pub struct Model {
     origin: String,
     /// The fluid model computed by this layer instead of `mj_passive` ([`Model::take_over_fluid`]).
     fluid: Option<Box<BoxFluid>>,
-    /// Opted in to the contact filter's shortcut ([`Model::skip_separated_box_mesh_pairs`]).
-    filtered: bool,
+    /// The mesh boxes of the contact filter's shortcut, once opted in
+    /// ([`Model::skip_separated_mesh_pairs`]).
+    filtered: Option<Box<filter::MeshBoxes>>,
 }
 
 // SAFETY: MuJoCo only reads mjModel during simulation (`const mjModel*` everywhere), and this
@@ -64,7 +65,7 @@ unsafe impl Sync for Model {}
 
 impl Drop for Model {
     fn drop(&mut self) {
-        if self.filtered {
+        if self.filtered.is_some() {
             filter::opt_out(self.ptr.as_ptr());
         }
         // SAFETY: we own the pointer, allocated by mj_loadXML / mj_copyModel.
@@ -136,7 +137,7 @@ impl Model {
         };
         match loaded {
             Ok(ptr) => match NonNull::new(ptr) {
-                Some(ptr) => Ok(Model { ptr, origin, fluid: None, filtered: false }),
+                Some(ptr) => Ok(Model { ptr, origin, fluid: None, filtered: None }),
                 None => Err(SimError::Load { origin, message: message(&err) }),
             },
             Err(fatal) => Err(SimError::Load { origin, message: fatal }),
@@ -351,20 +352,24 @@ impl Model {
         true
     }
 
-    /// Lets the contact filter discard, without running the narrowphase, every box–mesh geom
-    /// pair whose mesh bounding sphere is more than the contact margin plus 1 mm away from the
-    /// box: MuJoCo would find no contact in such a pair, so nothing changes but the time (see
-    /// `sim/filter.rs`). Takes `&mut self`: only a model not yet simulated can opt in.
-    pub fn skip_separated_box_mesh_pairs(&mut self) {
-        if !self.filtered {
-            filter::opt_in(self.ptr.as_ptr());
-            self.filtered = true;
+    /// Lets the contact filter discard, without running the narrowphase, every box–mesh or
+    /// mesh–mesh geom pair with more than the contact margin plus 1 mm between one mesh's
+    /// bounding sphere and the other geom's box (a box geom, or the box holding a mesh's
+    /// vertices in its frame): MuJoCo would find no contact in such a pair, so nothing changes
+    /// but the time (see `sim/filter.rs`). Takes `&mut self`: only a model not yet simulated
+    /// can opt in.
+    pub fn skip_separated_mesh_pairs(&mut self) {
+        if self.filtered.is_none() {
+            // SAFETY: valid model; the table only reads it.
+            let boxes = Box::new(unsafe { filter::MeshBoxes::build(self.raw()) });
+            filter::opt_in(self.ptr.as_ptr(), &boxes);
+            self.filtered = Some(boxes);
         }
     }
 
-    /// Whether the model opted in to [`Model::skip_separated_box_mesh_pairs`].
-    pub fn skips_separated_box_mesh_pairs(&self) -> bool {
-        self.filtered
+    /// Whether the model opted in to [`Model::skip_separated_mesh_pairs`].
+    pub fn skips_separated_mesh_pairs(&self) -> bool {
+        self.filtered.is_some()
     }
 
     /// Whether this layer computes the model's fluid forces ([`Model::take_over_fluid`]).
@@ -392,7 +397,7 @@ impl Model {
                 .and_then(NonNull::new)
                 .ok_or_else(|| SimError::Alloc { model: self.origin.clone() })?;
         let mut model =
-            Model { ptr: copy, origin: self.origin.clone(), fluid: None, filtered: false };
+            Model { ptr: copy, origin: self.origin.clone(), fluid: None, filtered: None };
         f(&mut ModelEditor { model: &mut model })?;
         // SAFETY: a scratch mjData for the copy; mj_setConst only reads/writes the pair.
         let m = model.ptr.as_ptr();
@@ -414,8 +419,8 @@ impl Model {
                 unsafe { BoxFluid::build(model.raw(), density, viscosity, wind) }.map(Box::new);
             assert!(model.fluid.is_some(), "edits cannot introduce ellipsoid fluid geoms");
         }
-        if self.filtered {
-            model.skip_separated_box_mesh_pairs();
+        if self.filtered.is_some() {
+            model.skip_separated_mesh_pairs();
         }
         match result {
             Ok(true) => Ok(model),
