@@ -345,3 +345,55 @@ macro_rules! pinv_fn {
 pinv_fn!(pinv3, 3);
 pinv_fn!(pinv6, 6);
 pinv_fn!(pinv7, 7);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic pseudo-random arm state: SPD mass matrix, full-rank Jacobian.
+    fn state(seed: u64) -> (ArmState, [f64; 3], [f64; 3], V7) {
+        let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut r = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let a = M7::from_fn(|_, _| r());
+        let mass = a * a.transpose() * 0.5 + M7::identity() * 0.1;
+        let jac = M6x7::from_fn(|_, _| r());
+        let s = ArmState {
+            ee_pos: [0.0; 3],
+            ee_ori: [0.0; 9],
+            ee_vel: [0.0; 6],
+            q: V7::zeros(),
+            qd: V7::zeros(),
+            jac,
+            mass,
+        };
+        let (f, t) = ([r() * 10.0, r() * 10.0, r() * 10.0], [r(), r(), r()]);
+        (s, f, t, V7::from_fn(|_, _| r()))
+    }
+
+    /// The Cholesky formulation equals numpy's to rounding on well-conditioned states.
+    #[test]
+    fn cholesky_torques_match_numpy_formulation() {
+        for seed in 0..200 {
+            let (s, f, t, u) = state(seed);
+            let bias = V7::from_fn(|i, _| i as f64);
+            let numpy = numpy_torques(&s, f, t, &u, &bias);
+            let chol = cholesky_torques(&s, f, t, &u).expect("SPD") + bias;
+            let err = (numpy - chol).amax() / numpy.amax();
+            assert!(err < 1e-9, "seed {seed}: relative difference {err:.3e}");
+        }
+    }
+
+    /// A rank-deficient Jacobian has no Cholesky factorisation of J M⁻¹ Jᵀ: numpy's pinv path
+    /// is taken instead.
+    #[test]
+    fn singular_jacobian_falls_back() {
+        let (mut s, f, t, u) = state(7);
+        for c in 0..7 {
+            s.jac[(5, c)] = s.jac[(4, c)];
+        }
+        assert!(cholesky_torques(&s, f, t, &u).is_none());
+    }
+}
