@@ -60,15 +60,30 @@ impl ReplayStart {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PhysicsOrder {
-    /// `mj_step1` → controller → `mj_step2`: one forward pass per substep. The same physics as
-    /// robosuite's order up to the constraint solver's warm start (≈1e-7 over an episode).
+    /// `mj_step1` → controller → `mj_step2`: one forward pass per substep, and the controller's
+    /// operational-space matrices by Cholesky solves instead of numpy's LU inverse and SVD
+    /// pseudo-inverses (exact in exact arithmetic: see `Osc::torques`). The same physics as
+    /// robosuite's order up to the constraint solver's warm start and the controller's rounding
+    /// (≈1e-7 over an episode before any chaotic contact, `envs/tests/parity.rs`; the same task
+    /// statistics, `envs/tests/fast_statistics.rs`).
     #[default]
     Fast,
     /// robosuite 1.4.1's own order: `mj_forward` (environments/base.py:392), the controller's
     /// `mj_forward` at each fresh update (base_controller.py:139), then `mj_step`. Each forward
-    /// also advances the solver warm start, so only this order replays robosuite bit for bit
-    /// (≈1e-13); it costs about twice as much.
+    /// also advances the solver warm start, so only this order, with robosuite's own linear
+    /// algebra in the controller, replays robosuite bit for bit (≈1e-13); it costs about twice
+    /// as much.
     Robosuite,
+}
+
+impl PhysicsOrder {
+    /// Sets the controller up for this order: robosuite's extra forward pass at each fresh
+    /// update and numpy's linear algebra only for [`PhysicsOrder::Robosuite`].
+    fn configure(self, robot: &mut Panda) {
+        let robosuite = self == PhysicsOrder::Robosuite;
+        robot.osc.forward_in_update = robosuite;
+        robot.osc.numpy_linalg = robosuite;
+    }
 }
 
 /// The top-level `data@env_args` key under which dgn-rs states how its demos were simulated
@@ -231,7 +246,7 @@ impl RobosuiteEnv {
         let ids = PandaIds::bind(&model)?;
         let mut data = Data::new(model.clone())?;
         let mut robot = Panda::build(ids, cfg.osc.clone(), &mut data, PANDA_INIT_QPOS)?;
-        robot.osc.forward_in_update = cfg.physics == PhysicsOrder::Robosuite;
+        cfg.physics.configure(&mut robot);
         let clock = ObsClock::new(model.timestep(), SUBSTEPS as f64 * model.timestep());
         let rng = StdRng::seed_from_u64(0);
         let base_model = model.clone();
@@ -338,7 +353,7 @@ impl RobosuiteEnv {
                         .ok_or_else(|| "no closing </mujoco> tag".to_string()),
                 })
                 .map_err(|message| SimError::Xml { origin: origin.to_string(), message })?;
-            let model = Arc::new(Model::from_xml_str(&adapted, assets_dir(), origin)?);
+            let model = Arc::new(compile_scene(&adapted, &assets_dir(), origin)?);
             self.install_model(model)?;
         }
         self.build_robot(start.controller_pose)?;
@@ -356,7 +371,7 @@ impl RobosuiteEnv {
     fn build_robot(&mut self, pose: [f64; 7]) -> SimResult<()> {
         self.robot =
             Panda::build(self.robot.ids.clone(), self.cfg.osc.clone(), &mut self.data, pose)?;
-        self.robot.osc.forward_in_update = self.cfg.physics == PhysicsOrder::Robosuite;
+        self.cfg.physics.configure(&mut self.robot);
         Ok(())
     }
 
@@ -548,6 +563,22 @@ impl RobosuiteEnv {
 
 /// Loads `cfg.task`'s scene with the configured contact capacity.
 pub fn load_scene(cfg: &EnvConfig) -> SimResult<Model> {
+    let (xml, path) = scene_xml(cfg)?;
+    let dir = path.parent().expect("scene path has a directory");
+    compile_scene(&xml, dir, &path.display().to_string())
+}
+
+/// The scene [`load_scene`] builds, compiled as MuJoCo runs it unaided: with its own fluid model
+/// and sensor stage (see [`compile_scene`]). The same physics, bit for bit, only slower: a
+/// reference for benchmarks and tests.
+pub fn load_scene_unaided(cfg: &EnvConfig) -> SimResult<Model> {
+    let (xml, path) = scene_xml(cfg)?;
+    let dir = path.parent().expect("scene path has a directory");
+    Model::from_xml_str(&xml, dir, &path.display().to_string())
+}
+
+/// `cfg.task`'s scene XML with the configured capacity and parked-object contacts, and its path.
+fn scene_xml(cfg: &EnvConfig) -> SimResult<(String, PathBuf)> {
     let path = assets_dir().join(cfg.task.scene());
     let xml = std::fs::read_to_string(&path)
         .map_err(|source| SimError::Io { path: path.clone(), source })?;
@@ -559,8 +590,34 @@ pub fn load_scene(cfg: &EnvConfig) -> SimResult<Model> {
             SimError::Xml { origin: origin.clone(), message: "no closing </mujoco> tag".into() }
         })?;
     }
-    let dir = path.parent().expect("scene path has a directory");
-    Model::from_xml_str(&xml, dir, &origin)
+    Ok((xml, path))
+}
+
+/// Compiles a scene for simulation. Three changes to how MuJoCo computes it, none of which
+/// changes a bit of the state (`envs/tests/fast_statistics.rs` replays episodes against MuJoCo
+/// alone, in both physics orders, on every task):
+///
+/// - The inertia-box fluid forces of the scenes' `<option density="1.2" viscosity="0.00002">`
+///   are computed by the sim layer instead of `mj_passive` ([`Model::take_over_fluid`]), bit for
+///   bit and ~3× cheaper (MuJoCo's `mj_applyFT` works on dense 3×nv Jacobians for every body
+///   with mass): ~8 % of a Lift env step saved.
+/// - MuJoCo's sensor stage is off ([`Model::set_sensors_enabled`]). The scenes' only sensors
+///   are the Panda gripper's `gripper0_force_ee`/`gripper0_torque_ee` (a `<force>` and a
+///   `<torque>` on the wrist F/T site, e.g. assets/scenes/lift.xml:149-152): robosuite 1.4.1
+///   reads them only into `SingleArm.recent_ee_forcetorques` (robots/single_arm.py:269,
+///   383-392), which only the Wipe task uses (wipe.py:332); no observation, reward or success
+///   of Lift/Can/Square/ToolHang reads them. Computing them costs an `mj_rnePostConstraint` per
+///   substep (~5 % of a Lift env step).
+/// - The contact filter skips the narrowphase of box–mesh and mesh–mesh geom pairs that are more
+///   than the margin plus 1 mm apart ([`Model::skip_separated_mesh_pairs`]), which MuJoCo runs
+///   through libccd's MPR only to find no contact (the table and the robot links near it or near
+///   each other): ~11 % of a Lift env step.
+fn compile_scene(xml: &str, dir: &Path, origin: &str) -> SimResult<Model> {
+    let mut model = Model::from_xml_str(xml, dir, origin)?;
+    model.take_over_fluid();
+    model.set_sensors_enabled(false);
+    model.skip_separated_mesh_pairs();
+    Ok(model)
 }
 
 /// Adds `<contact><exclude>` pairs so the parked bodies touch neither the world nor each other.

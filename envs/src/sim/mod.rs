@@ -4,6 +4,8 @@
 
 mod data;
 mod error;
+mod filter;
+mod fluid;
 pub mod handlers;
 mod model;
 pub mod xml;
