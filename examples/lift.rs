@@ -58,7 +58,9 @@ fn real_main() -> Result<(), String> {
         cfg.eval_episodes,
         out.display()
     );
-    let mut obs = ProgressObserver::new(true);
+    let mut obs = ProgressObserver::new(true).with_task(cfg.task);
+    // dgn-core leaves the allocator alone; a training program opts in.
+    dgn_core::tune_allocator();
     let summary = run(&cfg, &out, false, &mut obs)?;
     drop(obs);
     println!("\nsuccess curve (deterministic policy, {} episodes per point):", cfg.eval_episodes);

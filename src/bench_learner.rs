@@ -6,11 +6,11 @@
 
 use std::time::Instant;
 
-use dgn_core::dgn::{DataGuidedNoise, DgnConfig};
-use dgn_core::replay::Batch;
-use dgn_core::rng::{stream_rng, with_burn_rng, Stream};
-use dgn_core::td3::{Learner, Td3Agent, Td3Config};
-use dgn_core::{Preset, Trajectory};
+use dgn_core::advanced::dgn::DataGuidedNoise;
+use dgn_core::advanced::replay::Batch;
+use dgn_core::advanced::rng::{stream_rng, with_burn_rng, Stream};
+use dgn_core::advanced::td3::Td3Agent;
+use dgn_core::{DgnConfig, Learner, Preset, Td3Config, Trajectory};
 use rand::RngExt;
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -70,10 +70,10 @@ pub fn bench_learner(
     warmup: usize,
     threads: usize,
 ) -> LearnerBench {
-    use dgn_core::burn::module::Module;
+    use dgn_core::advanced::burn::module::Module;
     let (obs, act) = (57, 7);
-    let nets = dgn_core::nets::NetsConfig::preset(preset, obs, act);
-    let device = dgn_core::burn::tensor::Device::flex().autodiff();
+    let nets = dgn_core::advanced::nets::NetsConfig::preset(preset, obs, act);
+    let device = dgn_core::advanced::burn::tensor::Device::flex().autodiff();
     let cfg = Td3Config { learner, ..Td3Config::default() };
     let mut agent = with_burn_rng(&device, 0, || Td3Agent::new(cfg.clone(), &nets, &device));
     let batches: Vec<Batch> = (0..4).map(|k| random_batch(cfg.batch_size, obs, act, k)).collect();

@@ -116,7 +116,7 @@ pub fn bench_peak(threads: usize) -> PeakBench {
     let gemm_s = best_of(3, || {
         // SAFETY: three n×n row-major buffers.
         unsafe {
-            dgn_core::fused::kernels::matmul(
+            dgn_core::advanced::fused::kernels::matmul(
                 n,
                 n,
                 n,

@@ -1,12 +1,72 @@
 //! `dgn train`: resolves a run's config (an embedded or given TOML file plus command-line
-//! overrides), loads the demos, and runs `dgn_core::train::train` on the robosuite task.
+//! overrides), loads the demos, and runs `dgn_core::train` on the robosuite task.
 
 use std::path::{Path, PathBuf};
 
-use dgn_core::config::set_toml_key;
-use dgn_core::train::{EpisodeRow, EvalRow, Observer, Summary};
-use dgn_core::{Algo, TrainConfig};
+use dgn_core::advanced::set_toml_key;
+use dgn_core::report::{EpisodeRow, EvalRow, Summary};
+use dgn_core::{Algo, Observer, TrainConfig};
 use envs::TaskKind;
+
+/// A `dgn` run's config: the robosuite task and dgn-core's [`TrainConfig`], in one TOML file with
+/// `task` beside the TrainConfig keys (`configs/*.toml`, and each run directory's
+/// `config.toml`). It dereferences to the [`TrainConfig`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// The task the env factory builds.
+    pub task: TaskKind,
+    /// Everything else.
+    pub train: TrainConfig,
+}
+
+impl std::ops::Deref for RunConfig {
+    type Target = TrainConfig;
+    fn deref(&self) -> &TrainConfig {
+        &self.train
+    }
+}
+
+impl std::ops::DerefMut for RunConfig {
+    fn deref_mut(&mut self) -> &mut TrainConfig {
+        &mut self.train
+    }
+}
+
+impl RunConfig {
+    /// Reads a config table: `task` here, every other key (unknown ones are errors naming the key)
+    /// as [`TrainConfig`]'s. Not validated: see [`TrainConfig::validate`].
+    pub fn from_table(mut doc: toml::Table) -> Result<RunConfig, String> {
+        let task = match doc.remove("task") {
+            None => return Err("missing field `task`".into()),
+            Some(toml::Value::String(t)) => TaskKind::parse(&t).ok_or_else(|| {
+                format!("`task` = {t:?}; expected lift, can, square or tool_hang")
+            })?,
+            Some(v) => return Err(format!("`task` = {v}: expected a string")),
+        };
+        let train = toml::Value::Table(doc)
+            .try_into::<TrainConfig>()
+            .map_err(|e: toml::de::Error| e.message().to_string())?;
+        Ok(RunConfig { task, train })
+    }
+
+    /// Parses and validates TOML.
+    pub fn from_toml(text: &str) -> Result<RunConfig, String> {
+        let doc: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+        let cfg = RunConfig::from_table(doc)?;
+        cfg.train.validate()?;
+        Ok(cfg)
+    }
+
+    /// `task = "…"`, the line [`to_toml`](Self::to_toml) starts with.
+    pub fn task_line(&self) -> String {
+        format!("task = {}\n", toml::Value::String(self.task.name().into()))
+    }
+
+    /// The TOML form: the `task` line, then the [`TrainConfig`] (as it always was written).
+    pub fn to_toml(&self) -> String {
+        self.task_line() + &self.train.to_toml()
+    }
+}
 
 use crate::rl_env::{load_demos, TaskEnv};
 
@@ -70,14 +130,14 @@ pub fn required_keys() -> Vec<String> {
         .filter(|k| {
             let mut t = full.clone();
             t.remove(*k);
-            toml::Value::Table(t).try_into::<TrainConfig>().is_err()
+            RunConfig::from_table(t).is_err()
         })
         .map(|k| format!("`{k}`"))
         .collect()
 }
 
 /// The resolved config. Errors name the file and the key.
-pub fn resolve_config(req: &ConfigRequest) -> Result<TrainConfig, String> {
+pub fn resolve_config(req: &ConfigRequest) -> Result<RunConfig, String> {
     let (origin, text) = match &req.file {
         Some(f) => (
             f.display().to_string(),
@@ -108,9 +168,9 @@ pub fn resolve_config(req: &ConfigRequest) -> Result<TrainConfig, String> {
     for (k, v) in &overrides {
         set_toml_key(&mut doc, k, v).map_err(|e| format!("override {k}={v}: {e}"))?;
     }
-    let cfg: TrainConfig = toml::Value::Table(doc).try_into().map_err(|e: toml::de::Error| {
-        let mut msg = format!("{origin} (with overrides): {}", e.message());
-        if e.message().starts_with("missing field") {
+    let cfg = RunConfig::from_table(doc).map_err(|e| {
+        let mut msg = format!("{origin} (with overrides): {e}");
+        if e.starts_with("missing field") {
             msg += &format!(
                 "; a config file needs the top-level keys {} (every other key has the official \
                  default); start from a shipped config such as configs/lift_dgn_cpu.toml",
@@ -120,15 +180,12 @@ pub fn resolve_config(req: &ConfigRequest) -> Result<TrainConfig, String> {
         msg
     })?;
     cfg.validate().map_err(|e| format!("{origin}: {e}"))?;
-    TaskKind::parse(&cfg.task).ok_or_else(|| {
-        format!("{origin}: `task` = {:?}; expected lift, can, square or tool_hang", cfg.task)
-    })?;
     Ok(cfg)
 }
 
 /// The demos a config asks for (the default dataset when `demos.path` is empty).
-pub fn demos_for(cfg: &TrainConfig, progress: bool) -> Result<Vec<dgn_core::Trajectory>, String> {
-    let task = TaskKind::parse(&cfg.task).ok_or(format!("unknown task {:?}", cfg.task))?;
+pub fn demos_for(cfg: &RunConfig, progress: bool) -> Result<Vec<dgn_core::Trajectory>, String> {
+    let task = cfg.task;
     if cfg.demos.num == 0 {
         return Ok(Vec::new());
     }
@@ -145,24 +202,32 @@ pub fn demos_for(cfg: &TrainConfig, progress: bool) -> Result<Vec<dgn_core::Traj
     load_demos(&path, task, filter, n)
 }
 
-/// Runs `cfg` into `out` (or continues it with `resume`).
+/// Runs `cfg` into `out` (or continues it with `resume`); the run directory's `config.toml` is
+/// `cfg.to_toml()`. Callers tune the allocator ([`dgn_core::tune_allocator`]) first.
 pub fn run(
-    cfg: &TrainConfig,
+    cfg: &RunConfig,
     out: &Path,
     resume: bool,
     observer: &mut dyn Observer,
 ) -> Result<Summary, String> {
-    let task = TaskKind::parse(&cfg.task).ok_or(format!("unknown task {:?}", cfg.task))?;
+    let task = cfg.task;
     dgn_core::set_threads(cfg.threads);
     let demos = demos_for(cfg, true)?;
     let horizon = cfg.horizon;
     let factory = move || TaskEnv::new(task, horizon);
-    dgn_core::train::train(cfg, &factory, &demos, out, resume, observer).map_err(|e| e.to_string())
+    let extra = cfg.task_line();
+    dgn_core::advanced::train_with_extra_keys(
+        &cfg.train, &extra, &factory, &demos, out, resume, observer,
+    )
+    .map(|t| t.summary)
+    .map_err(|e| e.to_string())
 }
 
 /// A progress bar over env steps with the recent training success and the last evaluation.
 pub struct ProgressObserver {
     bar: Option<indicatif::ProgressBar>,
+    /// The task, for the bar's prefix.
+    task: Option<TaskKind>,
     last_eval: Option<EvalRow>,
     /// The first evaluation at ≥ 80 % success and the wall time since the start when it came.
     first_80: Option<(u64, std::time::Duration)>,
@@ -188,6 +253,7 @@ impl ProgressObserver {
         });
         Self {
             bar,
+            task: None,
             last_eval: None,
             first_80: None,
             started: std::time::Instant::now(),
@@ -195,6 +261,12 @@ impl ProgressObserver {
             noise: String::new(),
             print_evals: true,
         }
+    }
+
+    /// Names `task` in the bar's prefix.
+    pub fn with_task(mut self, task: TaskKind) -> Self {
+        self.task = Some(task);
+        self
     }
 
     fn refresh(&self) {
@@ -231,7 +303,8 @@ impl Observer for ProgressObserver {
         if let Some(b) = &self.bar {
             b.set_length(cfg.steps);
             b.set_position(from_step);
-            b.set_prefix(format!("{} {} seed {}", cfg.task, cfg.algo.name(), cfg.seed));
+            let task = self.task.map(|t| format!("{} ", t.name())).unwrap_or_default();
+            b.set_prefix(format!("{task}{} seed {}", cfg.algo.name(), cfg.seed));
         }
         if from_step > 0 {
             self.line(format!("resuming at step {from_step}"));
@@ -263,7 +336,7 @@ impl Observer for ProgressObserver {
 
     fn episode(&mut self, row: &EpisodeRow) {
         self.recent = row.recent_success;
-        use dgn_core::exploration::NoiseUsed;
+        use dgn_core::report::NoiseUsed;
         self.noise = match row.noise {
             NoiseUsed::Dgn => "noise: DGN".to_string(),
             NoiseUsed::DgnShutOff => "noise: DGN off (0.1 N(0,I))".to_string(),

@@ -6,6 +6,7 @@ use std::process::Command;
 
 use dgn_core::{Algo, Env, TrainConfig};
 use dgn_rs::rl_env::{load_demos, state_keys, TaskEnv};
+use dgn_rs::train::RunConfig;
 use dgn_rs::train::{resolve_config, shipped_config, shipped_config_stem, ConfigRequest};
 use envs::TaskKind;
 
@@ -51,7 +52,7 @@ fn demos_load_as_stacked_trajectories() {
     assert_eq!(demos.len(), 3);
     for d in &demos {
         assert_eq!((d.obs_dim, d.action_dim), (57, 7));
-        assert!(d.success && d.truncated_at_first_reward().is_some());
+        assert!(d.success && d.rewards.iter().any(|r| *r >= 1.0));
         assert!(d.obs_row(0)[19..].iter().all(|x| *x == 0.0));
         assert_eq!(&d.obs_row(1)[19..38], &d.obs_row(0)[..19]);
         assert!(d.actions.iter().all(|a| (-1.0..=1.0).contains(a)));
@@ -77,9 +78,8 @@ fn shipped_configs_mirror_the_official_values() {
     ] {
         for algo in [Algo::Dgn, Algo::Rlpd] {
             for preset in ["paper", "cpu"] {
-                let c =
-                    TrainConfig::from_toml(shipped_config(task, algo, preset).unwrap()).unwrap();
-                assert_eq!((c.task.as_str(), c.algo), (task.name(), algo));
+                let c = RunConfig::from_toml(shipped_config(task, algo, preset).unwrap()).unwrap();
+                assert_eq!((c.task, c.algo), (task, algo));
                 assert_eq!((c.horizon, c.warmup_episodes, c.demos.num), (horizon, warmup, 50));
                 assert_eq!(c.td3, Default::default());
                 assert_eq!(c.dgn, Default::default());
@@ -98,16 +98,23 @@ fn shipped_configs_mirror_the_official_values() {
     }
 }
 
+/// `TrainConfig::<method>()` is the method's shipped Lift config (paper preset), task aside.
+#[test]
+fn the_method_constructors_are_the_shipped_lift_configs() {
+    for &algo in Algo::ALL {
+        let shipped = RunConfig::from_toml(shipped_config(TaskKind::Lift, algo, "paper").unwrap());
+        assert_eq!(shipped.unwrap().train, TrainConfig::for_algo(algo), "{algo}");
+    }
+    assert_eq!(TrainConfig::default(), TrainConfig::dgn());
+}
+
 /// The baselines' shipped configs carry the digest's per-task values: §2.10 (IBRL and RFT demos
 /// / steps / log_per_step), §3 (BC num_data / num_epoch, actor dropout 0.5, mix_rl_rate 1) and
 /// §4 (IQL demos / steps / log, 100 eval episodes, no warm-up). The `cpu` variants keep the
 /// method's values but cap the budget and evaluate every 2500 steps on 50 episodes.
 #[test]
 fn baseline_configs_mirror_the_digest() {
-    use dgn_core::bc::BcConfig;
-    use dgn_core::ibrl::IbrlConfig;
-    use dgn_core::iql::IqlConfig;
-    use dgn_core::rft::{RftConfig, RftReference};
+    use dgn_core::{BcConfig, IbrlConfig, IqlConfig, RftConfig, RftReference};
     // task, horizon, warm-up, cpu step cap, ibrl (demos, steps, log), rft (demos, steps),
     // iql (demos, steps, log), bc (demos, epochs)
     type Row = (
@@ -166,9 +173,8 @@ fn baseline_configs_mirror_the_digest() {
         for preset in ["paper", "cpu"] {
             let cpu = preset == "cpu";
             let load = |algo| {
-                let c =
-                    TrainConfig::from_toml(shipped_config(task, algo, preset).unwrap()).unwrap();
-                assert_eq!((c.task.as_str(), c.algo, c.horizon), (task.name(), algo, horizon));
+                let c = RunConfig::from_toml(shipped_config(task, algo, preset).unwrap()).unwrap();
+                assert_eq!((c.task, c.algo, c.horizon), (task, algo, horizon));
                 assert_eq!(c.exploration_std, 0.1);
                 assert_eq!(
                     c.eval_episodes,
@@ -190,7 +196,7 @@ fn baseline_configs_mirror_the_digest() {
             let c = load(Algo::Ibrl);
             assert_eq!((c.steps, c.eval_every), budget(ibrl.1, ibrl.2), "{task:?} ibrl");
             assert_eq!((c.demos.num, c.warmup_episodes, c.actor_dropout), (ibrl.0, warmup, 0.5));
-            assert_eq!(c.td3, dgn_core::td3::Td3Config { mix_rate: 1.0, ..Default::default() });
+            assert_eq!(c.td3, dgn_core::Td3Config { mix_rate: 1.0, ..Default::default() });
             assert_eq!(c.bc, BcConfig { epochs: bc.1, num_demos: bc_demos, ..Default::default() });
             assert_eq!(c.ibrl, IbrlConfig::default());
             assert_eq!((c.ibrl.beta, c.bc.dropout, c.bc.grad_clip), (10.0, 0.0, 100.0));
@@ -230,7 +236,7 @@ fn overrides_and_their_errors_name_the_key() {
         ..Default::default()
     };
     let c = resolve_config(&req(&[("td3.tau", "0.005"), ("dgn.update_every", "500")])).unwrap();
-    assert_eq!((c.td3.tau, c.dgn.update_every, c.task.as_str()), (0.005, 500, "lift"));
+    assert_eq!((c.td3.tau, c.dgn.update_every, c.task), (0.005, 500, TaskKind::Lift));
     let e = resolve_config(&req(&[("td3.taux", "1")])).unwrap_err();
     assert!(e.contains("taux") && e.contains("configs/lift_dgn_cpu.toml"), "{e}");
     let e = resolve_config(&req(&[("task", "\"stack\"")])).unwrap_err();
@@ -239,9 +245,9 @@ fn overrides_and_their_errors_name_the_key() {
     assert!(e.contains("`replay.gamma` must be in [0, 1]"), "{e}");
     // The learner switch: the reference path by name, and a clear error for anything else.
     let c = resolve_config(&req(&[])).unwrap();
-    assert_eq!(c.td3.learner, dgn_core::td3::Learner::Fused);
+    assert_eq!(c.td3.learner, dgn_core::Learner::Fused);
     let c = resolve_config(&req(&[("td3.learner", "\"burn\"")])).unwrap();
-    assert_eq!(c.td3.learner, dgn_core::td3::Learner::Burn);
+    assert_eq!(c.td3.learner, dgn_core::Learner::Burn);
     let e = resolve_config(&req(&[("td3.learner", "\"gpu\"")])).unwrap_err();
     assert!(e.contains("gpu") && e.contains("fused") && e.contains("burn"), "{e}");
 }
@@ -270,8 +276,11 @@ fn dgn_train_runs_lift_end_to_end() {
     assert_eq!(train.lines().count(), 3, "{train}"); // header + two 30-step episodes
     assert!(train.lines().nth(2).unwrap().contains(",dgn,"));
     let cfg =
-        TrainConfig::from_toml(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
-    assert_eq!((cfg.steps, cfg.demos.num, cfg.hidden), (60, 2, 32));
+        RunConfig::from_toml(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
+    assert_eq!((cfg.task, cfg.steps, cfg.demos.num, cfg.hidden), (TaskKind::Lift, 60, 2, 32));
+    // The trained policy comes back from the run directory with the env's dims.
+    let policy = dgn_core::Policy::load(&out).unwrap();
+    assert_eq!((policy.obs_dim(), policy.action_dim()), (57, 7));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("step  success"), "{stdout}");
 

@@ -2,7 +2,7 @@
 //! `cargo run -p dgn-core --release --example gemm_shapes`
 use std::time::Instant;
 
-use dgn_core::fused::kernels::matmul;
+use dgn_core::advanced::fused::kernels::matmul;
 
 fn main() {
     // (m, n, k, lhs transposed, rhs transposed)

@@ -11,7 +11,8 @@ use std::time::Instant;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Distribution, Tensor};
-use dgn_core::nets::{NetsConfig, Preset};
+use dgn_core::advanced::nets::NetsConfig;
+use dgn_core::Preset;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

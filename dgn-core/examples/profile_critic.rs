@@ -6,7 +6,8 @@ use std::time::Instant;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Distribution, Tensor};
-use dgn_core::nets::{NetsConfig, Preset};
+use dgn_core::advanced::nets::NetsConfig;
+use dgn_core::Preset;
 
 fn main() {
     let preset = match std::env::args().nth(1).as_deref() {
@@ -51,7 +52,7 @@ fn main() {
         critic = opt.step(1e-4, critic, grads);
         let _ = critic.head.bias.val().into_data();
         let t4 = Instant::now();
-        target = dgn_core::polyak::soft_update(target, &critic, 0.01);
+        target = dgn_core::advanced::soft_update(target, &critic, 0.01);
         let _ = target.head.bias.val().into_data();
         let t5 = Instant::now();
         if it >= 5 {

@@ -5,10 +5,11 @@
 use std::time::Instant;
 
 use burn::tensor::{Device, Distribution, Tensor};
-use dgn_core::fused::adam::AdamHyper;
-use dgn_core::fused::{FusedCritic, Params};
-use dgn_core::nets::{NetsConfig, Preset};
-use dgn_core::tensors::host;
+use dgn_core::advanced::fused::adam::AdamHyper;
+use dgn_core::advanced::fused::{FusedCritic, Params};
+use dgn_core::advanced::host;
+use dgn_core::advanced::nets::NetsConfig;
+use dgn_core::Preset;
 
 fn main() {
     let mut args = std::env::args().skip(1);

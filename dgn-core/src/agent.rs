@@ -35,6 +35,7 @@ pub struct Batches {
 /// What one update call reports (the means `train.csv` logs).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AgentStats {
+    /// The TD3 (or IQL) losses.
     pub update: UpdateStats,
     /// RFT's dynamic BC ratio.
     pub rft_ratio: Option<f64>,

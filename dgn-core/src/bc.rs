@@ -47,9 +47,13 @@ pub struct BcConfig {
     /// Epochs of `epoch_len` gradient steps (`num_epoch`: 10 Lift/Can, 20 Square, 30 ToolHang;
     /// fewer gives Fig. 4's underfit BC).
     pub epochs: usize,
+    /// Gradient steps per epoch (one evaluation after each).
     pub epoch_len: usize,
+    /// Adam learning rate.
     pub lr: f64,
+    /// Adam epsilon.
     pub adam_eps: f64,
+    /// Minibatch size.
     pub batch_size: usize,
     /// Global gradient-norm clip (`grad_clip`; the code default is 5, the configs set 100).
     pub grad_clip: f64,
@@ -98,10 +102,6 @@ impl DemoPairs {
 
     pub fn len(&self) -> usize {
         self.actions.len() / self.action_dim.max(1)
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// `n` pairs drawn uniformly with replacement into `(obs, actions)`.

@@ -1,5 +1,8 @@
 //! The configuration of a training run: one serde struct, read from TOML, in which every
 //! hyper-parameter is a field carrying the official default. Unknown keys are errors.
+//!
+//! In code, start from [`TrainConfig::default`] (DGN with the official values) or a method's
+//! constructor ([`TrainConfig::rlpd`], …) and change fields with the builder methods.
 
 use serde::{Deserialize, Serialize};
 
@@ -32,8 +35,28 @@ named_enum! {
     }
 }
 
-/// Which demonstrations to learn from. `dgn-core` uses only `num`; the environment provider
-/// (the `dgn` CLI) reads the file.
+named_enum! {
+    "demo cut";
+    /// How the demos enter the replay and the frozen demo buffer (`demos.cut`). DGN's
+    /// covariance fit and BC always use every step of every demo.
+    pub enum DemoCut {
+        /// The official rule for sparse 0/1 success rewards: each demo is cut right after its
+        /// first step with reward ≥ 1, the end of the task (`rl/replay.py:247-249`). A demo
+        /// without such a step is an error that names it.
+        FirstReward = "first_reward",
+        /// Each demo is kept whole, whatever its rewards (dense, shaped or negative rewards).
+        Whole = "whole",
+    }
+}
+
+impl Default for DemoCut {
+    fn default() -> Self {
+        DemoCut::FirstReward
+    }
+}
+
+/// Which demonstrations to learn from. `dgn-core` uses `num` and `cut`; the environment
+/// provider (the `dgn` CLI) reads the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DemoConfig {
@@ -43,22 +66,33 @@ pub struct DemoConfig {
     pub num: usize,
     /// A `mask/<filter>` name to draw from (e.g. `worse`); empty means all demos.
     pub filter: String,
+    /// Where each demo ends in the replay; see [`DemoCut`]. Written only when not the default,
+    /// so configs from before the key read and write as they did.
+    #[serde(skip_serializing_if = "is_default_cut")]
+    pub cut: DemoCut,
+}
+
+fn is_default_cut(c: &DemoCut) -> bool {
+    *c == DemoCut::default()
 }
 
 impl Default for DemoConfig {
     fn default() -> Self {
-        Self { path: String::new(), num: 50, filter: String::new() }
+        Self { path: String::new(), num: 50, filter: String::new(), cut: DemoCut::FirstReward }
     }
 }
 
-/// A whole run.
+/// A whole run. [`Default`] is DGN with the official values; the TOML form (see
+/// [`from_toml`](Self::from_toml)) must give every field up to `exploration_std` and may leave
+/// the rest at their defaults.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainConfig {
-    /// Task name, interpreted by the environment provider.
-    pub task: String,
+    /// The learning algorithm.
     pub algo: Algo,
+    /// The network sizes.
     pub preset: Preset,
+    /// The run's seed: every random draw of the run derives from it.
     pub seed: u64,
     /// Env-step budget (`num_train_step`); warm-up steps are not counted.
     pub steps: u64,
@@ -93,22 +127,258 @@ pub struct TrainConfig {
     /// Overrides the covariance MLP's width (Fig. 7; 0 keeps 128).
     #[serde(default)]
     pub cov_hidden: usize,
+    /// The demonstrations (`[demos]`).
     #[serde(default)]
     pub demos: DemoConfig,
+    /// TD3, the base of RLPD, DGN, IBRL and RFT (`[td3]`).
     #[serde(default)]
     pub td3: Td3Config,
+    /// The replay (`[replay]`).
     #[serde(default)]
     pub replay: ReplayConfig,
+    /// Data-Guided Noise (`[dgn]`).
     #[serde(default)]
     pub dgn: DgnConfig,
+    /// Behaviour cloning, alone or as IBRL's reference (`[bc]`).
     #[serde(default)]
     pub bc: BcConfig,
+    /// IBRL (`[ibrl]`).
     #[serde(default)]
     pub ibrl: IbrlConfig,
+    /// RFT (`[rft]`).
     #[serde(default)]
     pub rft: RftConfig,
+    /// IQL (`[iql]`).
     #[serde(default)]
     pub iql: IqlConfig,
+}
+
+/// DGN on robosuite Lift with the official values (`configs/lift_dgn.toml`).
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            algo: Algo::Dgn,
+            preset: Preset::Paper,
+            seed: 1,
+            steps: 400_000,
+            eval_every: 25_000,
+            eval_episodes: 100,
+            warmup_episodes: 20,
+            horizon: 200,
+            threads: 0,
+            checkpoint_every: 25_000,
+            exploration_std: 0.1,
+            max_consecutive_env_failures: default_max_consecutive_env_failures(),
+            hidden: 0,
+            actor_dropout: 0.0,
+            cov_hidden: 0,
+            demos: DemoConfig::default(),
+            td3: Td3Config::default(),
+            replay: ReplayConfig::default(),
+            dgn: DgnConfig::default(),
+            bc: BcConfig::default(),
+            ibrl: IbrlConfig::default(),
+            rft: RftConfig::default(),
+            iql: IqlConfig::default(),
+        }
+    }
+}
+
+/// Builder methods, one per top-level field: `TrainConfig::dgn().steps(20_000).seed(3)`.
+macro_rules! setters {
+    ($($(#[$m:meta])* $field:ident: $ty:ty,)+) => {
+        $(
+            $(#[$m])*
+            #[must_use]
+            pub fn $field(mut self, $field: $ty) -> Self {
+                self.$field = $field;
+                self
+            }
+        )+
+    };
+}
+
+/// Per-method constructors: the official values of each method, as `configs/lift_<algo>.toml`
+/// has them (the budgets and demo counts are Lift's; set your own with the builder methods).
+impl TrainConfig {
+    /// DGN: RLPD exploring with Data-Guided Noise (the [`Default`]).
+    pub fn dgn() -> Self {
+        Self::default()
+    }
+
+    /// RLPD: TD3 with a 5-critic ensemble and 50/50 demo batches.
+    pub fn rlpd() -> Self {
+        Self { algo: Algo::Rlpd, ..Self::default() }
+    }
+
+    /// IBRL: actor dropout 0.5, main-replay-only batches, a BC policy on 10 demos.
+    pub fn ibrl() -> Self {
+        Self {
+            algo: Algo::Ibrl,
+            steps: 1_400_000,
+            eval_every: 50_000,
+            eval_episodes: 50,
+            actor_dropout: 0.5,
+            td3: Td3Config { mix_rate: 1.0, ..Td3Config::default() },
+            bc: BcConfig { epochs: 10, num_demos: 10, ..BcConfig::default() },
+            ..Self::default()
+        }
+    }
+
+    /// RFT: TD3 from a BC-pretrained actor with a BC term, on 10 demos.
+    pub fn rft() -> Self {
+        Self {
+            algo: Algo::Rft,
+            steps: 200_000,
+            eval_every: 10_000,
+            eval_episodes: 50,
+            demos: DemoConfig { num: 10, ..DemoConfig::default() },
+            td3: Td3Config { mix_rate: 1.0, ..Td3Config::default() },
+            ..Self::default()
+        }
+    }
+
+    /// IQL: offline updates on 10 demos, then online fine-tuning, no warm-up.
+    pub fn iql() -> Self {
+        Self {
+            algo: Algo::Iql,
+            steps: 200_000,
+            eval_every: 10_000,
+            warmup_episodes: 0,
+            demos: DemoConfig { num: 10, ..DemoConfig::default() },
+            ..Self::default()
+        }
+    }
+
+    /// Behaviour cloning on 10 demos (`steps` is informational: `bc.epochs × bc.epoch_len`).
+    pub fn bc() -> Self {
+        Self {
+            algo: Algo::Bc,
+            steps: 100_000,
+            eval_every: 10_000,
+            eval_episodes: 50,
+            warmup_episodes: 0,
+            demos: DemoConfig { num: 10, ..DemoConfig::default() },
+            bc: BcConfig { epochs: 10, num_demos: 10, ..BcConfig::default() },
+            ..Self::default()
+        }
+    }
+
+    /// The constructor of `algo`.
+    pub fn for_algo(algo: Algo) -> Self {
+        match algo {
+            Algo::Dgn => Self::dgn(),
+            Algo::Rlpd => Self::rlpd(),
+            Algo::Ibrl => Self::ibrl(),
+            Algo::Rft => Self::rft(),
+            Algo::Iql => Self::iql(),
+            Algo::Bc => Self::bc(),
+        }
+    }
+
+    setters! {
+        /// Sets `algo` alone (the method's other values stay; see
+        /// [`for_algo`](Self::for_algo)).
+        algo: Algo,
+        /// Sets `preset`.
+        preset: Preset,
+        /// Sets `seed`.
+        seed: u64,
+        /// Sets `steps`.
+        steps: u64,
+        /// Sets `eval_every`.
+        eval_every: u64,
+        /// Sets `eval_episodes`.
+        eval_episodes: usize,
+        /// Sets `warmup_episodes`.
+        warmup_episodes: usize,
+        /// Sets `horizon`.
+        horizon: usize,
+        /// Sets `threads`.
+        threads: usize,
+        /// Sets `checkpoint_every`.
+        checkpoint_every: u64,
+        /// Sets `exploration_std`.
+        exploration_std: f64,
+        /// Sets `max_consecutive_env_failures`.
+        max_consecutive_env_failures: u64,
+        /// Sets `hidden`.
+        hidden: usize,
+        /// Sets `actor_dropout`.
+        actor_dropout: f64,
+        /// Sets `cov_hidden`.
+        cov_hidden: usize,
+    }
+
+    /// Sets the `[demos]` section.
+    #[must_use]
+    pub fn demos_config(mut self, demos: DemoConfig) -> Self {
+        self.demos = demos;
+        self
+    }
+
+    /// Sets the `[td3]` section.
+    #[must_use]
+    pub fn td3_config(mut self, td3: Td3Config) -> Self {
+        self.td3 = td3;
+        self
+    }
+
+    /// Sets the `[replay]` section.
+    #[must_use]
+    pub fn replay_config(mut self, replay: ReplayConfig) -> Self {
+        self.replay = replay;
+        self
+    }
+
+    /// Sets the `[bc]` section.
+    #[must_use]
+    pub fn bc_config(mut self, bc: BcConfig) -> Self {
+        self.bc = bc;
+        self
+    }
+
+    /// Sets `demos.num`, the demos the run learns from.
+    #[must_use]
+    pub fn num_demos(mut self, num: usize) -> Self {
+        self.demos.num = num;
+        self
+    }
+
+    /// Sets `demos.cut`, how demos end in the replay.
+    #[must_use]
+    pub fn demo_cut(mut self, cut: DemoCut) -> Self {
+        self.demos.cut = cut;
+        self
+    }
+
+    /// Sets the `[dgn]` section.
+    #[must_use]
+    pub fn dgn_config(mut self, dgn: DgnConfig) -> Self {
+        self.dgn = dgn;
+        self
+    }
+
+    /// Sets the `[ibrl]` section.
+    #[must_use]
+    pub fn ibrl_config(mut self, ibrl: IbrlConfig) -> Self {
+        self.ibrl = ibrl;
+        self
+    }
+
+    /// Sets the `[rft]` section.
+    #[must_use]
+    pub fn rft_config(mut self, rft: RftConfig) -> Self {
+        self.rft = rft;
+        self
+    }
+
+    /// Sets the `[iql]` section.
+    #[must_use]
+    pub fn iql_config(mut self, iql: IqlConfig) -> Self {
+        self.iql = iql;
+        self
+    }
 }
 
 fn default_max_consecutive_env_failures() -> u64 {
@@ -116,7 +386,7 @@ fn default_max_consecutive_env_failures() -> u64 {
 }
 
 impl TrainConfig {
-    /// Parses TOML, naming the offending key on error.
+    /// Parses TOML, naming the offending key on error, and [validates](Self::validate) it.
     pub fn from_toml(text: &str) -> Result<TrainConfig, String> {
         let cfg: TrainConfig = toml::from_str(text).map_err(|e| e.to_string())?;
         cfg.validate()?;
@@ -139,6 +409,7 @@ impl TrainConfig {
         nets
     }
 
+    /// The TOML form, which [`from_toml`](Self::from_toml) reads back.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("config serialises")
     }
@@ -232,7 +503,6 @@ mod tests {
     use super::*;
 
     const MINIMAL: &str = r#"
-        task = "lift"
         algo = "dgn"
         preset = "cpu"
         seed = 1
@@ -282,6 +552,32 @@ mod tests {
         let bc = MINIMAL.replace("\"dgn\"", "\"bc\"");
         let e = TrainConfig::from_toml(&format!("{bc}\n[bc]\nepochs = 0")).unwrap_err();
         assert!(e.contains("`bc.epochs` must be > 0"), "{e}");
+    }
+
+    #[test]
+    fn constructors_are_valid_and_builders_set_fields() {
+        for &algo in Algo::ALL {
+            let c = TrainConfig::for_algo(algo);
+            assert_eq!(c.algo, algo);
+            c.validate().unwrap();
+            assert_eq!(TrainConfig::from_toml(&c.to_toml()).unwrap(), c);
+        }
+        let c = TrainConfig::rlpd().steps(7).seed(9).horizon(30).num_demos(3).preset(Preset::Cpu);
+        assert_eq!((c.algo, c.steps, c.seed, c.horizon, c.demos.num), (Algo::Rlpd, 7, 9, 30, 3));
+        assert_eq!(c.preset, Preset::Cpu);
+    }
+
+    #[test]
+    fn the_demo_cut_is_a_key_written_only_when_not_the_default() {
+        let c = TrainConfig::from_toml(MINIMAL).unwrap();
+        assert_eq!(c.demos.cut, DemoCut::FirstReward);
+        assert!(!c.to_toml().contains("\ncut = "), "{}", c.to_toml());
+        let whole =
+            TrainConfig::from_toml(&format!("{MINIMAL}\n[demos]\ncut = \"whole\"")).unwrap();
+        assert_eq!(whole.demos.cut, DemoCut::Whole);
+        assert_eq!(TrainConfig::from_toml(&whole.to_toml()).unwrap(), whole);
+        let e = TrainConfig::from_toml(&format!("{MINIMAL}\n[demos]\ncut = \"last\"")).unwrap_err();
+        assert!(e.contains("first_reward") && e.contains("whole"), "{e}");
     }
 
     #[test]

@@ -91,6 +91,7 @@ pub struct ShutOff {
 }
 
 impl ShutOff {
+    /// An empty window.
     pub fn new(cfg: &DgnConfig) -> Self {
         Self {
             frac: cfg.shutoff_frac,
@@ -133,7 +134,9 @@ impl ShutOff {
 /// The covariance model: the paper's state-conditioned MLP or its global ablation.
 #[derive(Module, Debug)]
 pub enum CovNet {
+    /// The state-conditioned MLP (the paper's).
     Mlp(CovMlp),
+    /// The state-independent ablation.
     Global(GlobalCov),
 }
 
@@ -158,18 +161,23 @@ impl NoiseCovariance for CovNet {
 pub struct RefitStats {
     /// Mean minibatch NLL of the first and of the last epoch.
     pub nll_first_epoch: f64,
+    /// The mean NLL of the last epoch.
     pub nll_last_epoch: f64,
     /// Mean of `diag Σ_φ(s)` over the demo states after the refit.
     pub sigma_diag_mean: f64,
     /// `‖δ‖²` averaged over the demo pairs: how far the actor is from the expert.
     pub delta_sq_mean: f64,
+    /// Gradient steps of the fit.
     pub gradient_steps: usize,
 }
 
 /// The learned noise model with its optimiser and the demo (state, action) pairs it fits.
 pub struct DataGuidedNoise {
+    /// The settings.
     pub cfg: DgnConfig,
+    /// The covariance net.
     pub net: CovNet,
+    /// Its optimiser.
     pub opt: ModuleOptimizer,
     eval_net: CovNet,
     device: Device,

@@ -4,14 +4,21 @@
 /// What one environment step returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
-    /// Policy observation after the step.
+    /// Policy observation after the step (`obs_dim` values).
     pub obs: Vec<f32>,
+    /// The reward of the step: any finite value. The learners maximise the discounted sum;
+    /// nothing reads success from it. The official tasks give a sparse 1 on success and 0
+    /// otherwise, which the default demo rule relies on ([`DemoCut`](crate::DemoCut)).
     pub reward: f32,
     /// The episode ended inside the MDP (e.g. success with termination on): do not bootstrap.
     pub terminated: bool,
-    /// The episode was cut off from outside (the horizon): bootstrap.
+    /// The episode was cut off from outside (a time limit of the env's own): bootstrap. The
+    /// training loop also ends every episode after `horizon` steps.
     pub truncated: bool,
-    /// Task success after this step.
+    /// The task is solved after this step. An episode succeeds if any of its steps reports
+    /// success; success rates (evaluation, and DGN's shut-off window over the last training
+    /// episodes) count such episodes. It does not end the episode: set `terminated` too if
+    /// success should.
     pub success: bool,
 }
 
@@ -30,20 +37,26 @@ pub enum EnvErrorKind {
 /// An environment failure: the episode (or the start state) cannot be used.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct EnvError {
+    /// What kind of failure.
     pub kind: EnvErrorKind,
+    /// What happened, for the logs.
     pub message: String,
 }
 
 impl EnvError {
+    /// An error of `kind`.
     pub fn new(kind: EnvErrorKind, message: impl Into<String>) -> EnvError {
         EnvError { kind, message: message.into() }
     }
+    /// A failed reset ([`EnvErrorKind::Reset`]).
     pub fn reset(message: impl Into<String>) -> EnvError {
         EnvError::new(EnvErrorKind::Reset, message)
     }
+    /// A diverged simulation ([`EnvErrorKind::Unstable`]).
     pub fn unstable(message: impl Into<String>) -> EnvError {
         EnvError::new(EnvErrorKind::Unstable, message)
     }
+    /// Another step failure ([`EnvErrorKind::Step`]).
     pub fn step(message: impl Into<String>) -> EnvError {
         EnvError::new(EnvErrorKind::Step, message)
     }
@@ -64,18 +77,28 @@ impl std::error::Error for EnvError {}
 
 /// A continuous-control episodic environment with actions in `[-1, 1]^action_dim`.
 ///
+/// Success is reported by [`Step::success`], not by the reward: an episode succeeds if any of
+/// its steps reports it, and that is what evaluations measure. Rewards may be any finite
+/// values; demos with other than sparse 0/1 rewards need `demos.cut = "whole"`
+/// ([`DemoCut`](crate::DemoCut)).
+///
+/// Determinism: a run is reproducible exactly when `reset(seed)` and `step` are deterministic
+/// functions of the seed and the actions, as the training loop's own randomness is.
+///
 /// Errors are part of the protocol, so a long run can survive a rare bad start state or a
 /// diverging simulation, and stop (keeping its last checkpoint) when they stop being rare: the
 /// training loop counts them in `train.csv` and aborts after
 /// [`max_consecutive_env_failures`](crate::TrainConfig::max_consecutive_env_failures) in a row.
 pub trait Env {
+    /// The length of every observation.
     fn obs_dim(&self) -> usize;
+    /// The length of every action.
     fn action_dim(&self) -> usize;
     /// Starts a new episode from a seeded random initial state and returns its observation.
     ///
     /// `Err`: no episode starts from this seed. The caller may retry with another seed (the
     /// training loop draws it deterministically from the failed one, see
-    /// [`crate::rng::retry_seed`]).
+    /// `retry_seed`, a hash of the failed seed and the attempt).
     fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError>;
     /// Applies one action. Callers must not step a finished episode without a reset.
     ///

@@ -29,7 +29,9 @@ pub enum Exploration {
 /// Which source the action of a step came from (logged in `train.csv`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NoiseUsed {
+    /// The isotropic Gaussian `N(0, σ²I)`.
     Gaussian,
+    /// Data-Guided Noise `N(0, Σ_φ(s))`.
     Dgn,
     /// DGN shut off, isotropic noise instead.
     DgnShutOff,

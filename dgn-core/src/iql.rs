@@ -167,16 +167,16 @@ fn record_err(file: &'static str) -> impl Fn(burn::store::RecordError) -> String
 }
 
 /// The three nets' configs of an agent.
-struct IqlNetConfigs {
+pub(crate) struct IqlNetConfigs {
     q: CriticEnsembleConfig,
     v: CriticEnsembleConfig,
-    actor: GaussianActorConfig,
+    pub(crate) actor: GaussianActorConfig,
 }
 
 impl IqlNetConfigs {
     /// Q: `MultiFcQ` on `[s, a]`; V: `MultiFcVQ`, the same body on `s` alone (`action_dim 0`,
     /// `iql_agent.py:374-417`); both 5 members with LayerNorm. The actor: `IQLFcActor`.
-    fn new(cfg: &IqlConfig, obs_dim: usize, action_dim: usize, hidden: usize) -> Self {
+    pub(crate) fn new(cfg: &IqlConfig, obs_dim: usize, action_dim: usize, hidden: usize) -> Self {
         Self {
             q: CriticEnsembleConfig::new(obs_dim, action_dim).with_hidden(hidden),
             v: CriticEnsembleConfig::new(obs_dim, 0).with_hidden(hidden),
@@ -188,7 +188,7 @@ impl IqlNetConfigs {
     }
 
     /// Zero-initialised copies, to load records into without drawing from burn's RNG.
-    fn zeroed(self) -> Self {
+    pub(crate) fn zeroed(self) -> Self {
         Self {
             q: self.q.with_initializer(Initializer::Zeros),
             v: self.v.with_initializer(Initializer::Zeros),
@@ -417,16 +417,6 @@ impl IqlAgent {
             obs_dim,
             action_dim,
         }
-    }
-
-    /// The autodiff device the online nets train on.
-    pub fn device(&self) -> &Device {
-        &self.device
-    }
-
-    /// The plain device of the targets and of [`policy`](Self::policy).
-    pub fn plain_device(&self) -> &Device {
-        &self.plain
     }
 
     /// The online actor on the plain device, for evaluation threads.

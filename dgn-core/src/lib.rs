@@ -1,27 +1,100 @@
-//! dgn-core: Data-Guided Noise (DGN) and its baselines for sample-efficient RL from a few expert
-//! demonstrations. This crate knows nothing of MuJoCo; environments plug in through [`Env`].
+//! dgn-core: Data-Guided Noise (DGN) and its baselines (RLPD, IBRL, RFT, IQL, BC) for
+//! sample-efficient reinforcement learning from a few expert demonstrations, in pure Rust on
+//! burn's CPU backend. It knows nothing of any simulator: an environment plugs in through
+//! [`Env`], demonstrations are [`Trajectory`]s, a run is a [`TrainConfig`], and [`train`]
+//! returns a [`Policy`].
 //!
-//! Where the paper's §3 lives:
+//! # Quick start
+//!
+//! A point on a line that must reach a goal, demos from a scripted expert, and DGN (a tiny
+//! budget here; `examples/custom_env.rs` trains the same env to success):
+//!
+//! ```
+//! use dgn_core::{train, Env, EnvError, Policy, Preset, Silent, Step, TrainConfig, Trajectory};
+//!
+//! /// State `[x, goal]`; an action moves x by up to 0.2; success within 0.1 of the goal.
+//! #[derive(Default)]
+//! struct Reach { x: f32, goal: f32 }
+//!
+//! impl Env for Reach {
+//!     fn obs_dim(&self) -> usize { 2 }
+//!     fn action_dim(&self) -> usize { 1 }
+//!     fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
+//!         let u = |k: u64| {
+//!             let z = (seed ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+//!             ((z ^ (z >> 31)).wrapping_mul(0x94D0_49BB_1331_11EB) >> 40) as f32 / 8388608.0 - 1.0
+//!         };
+//!         (self.x, self.goal) = (u(1), u(2));
+//!         Ok(vec![self.x, self.goal])
+//!     }
+//!     fn step(&mut self, a: &[f32]) -> Result<Step, EnvError> {
+//!         self.x = (self.x + 0.2 * a[0].clamp(-1.0, 1.0)).clamp(-1.0, 1.0);
+//!         let success = (self.x - self.goal).abs() < 0.1;
+//!         let obs = vec![self.x, self.goal];
+//!         Ok(Step { obs, reward: success as u8 as f32, terminated: success, truncated: false, success })
+//!     }
+//! }
+//!
+//! // Ten demos of an expert that heads straight for the goal.
+//! let expert = |s: &[f32]| vec![((s[1] - s[0]) / 0.2).clamp(-1.0, 1.0)];
+//! let demos: Vec<Trajectory> = (0..10).map(|k| {
+//!     let (mut env, mut demo) = (Reach::default(), Trajectory::new(2, 1));
+//!     let mut s = env.reset(1_000 + k).unwrap();
+//!     while !demo.success {
+//!         let a = expert(&s);
+//!         let step = env.step(&a).unwrap();
+//!         demo.push(&s, &a, step.reward);
+//!         (s, demo.success) = (step.obs, step.success);
+//!     }
+//!     demo
+//! }).collect();
+//!
+//! let cfg = TrainConfig::dgn().preset(Preset::Cpu).hidden(32).steps(200).eval_every(200)
+//!     .eval_episodes(2).warmup_episodes(2).horizon(20).checkpoint_every(200).threads(1)
+//!     .num_demos(10);
+//! let out = std::env::temp_dir().join(format!("dgn-core-quick-start-{}", std::process::id()));
+//! let make = || -> Result<Reach, String> { Ok(Reach::default()) };
+//! let trained = train(&cfg, &make, &demos, &out, false, &mut Silent)?;
+//! let action = trained.policy.act(&[0.0, 0.5]);
+//! assert_eq!(action.len(), 1);
+//! // The run directory holds the policy too.
+//! assert_eq!(Policy::load(&out)?.act(&[0.0, 0.5]), action);
+//! # std::fs::remove_dir_all(&out).ok();
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Programs that train should call [`tune_allocator`] once at start-up (a 1.2–1.5× speed-up
+//! under glibc); the library never changes the process's allocator itself.
+//!
+//! # Where the paper's §3 lives
 //!
 //! | paper | file |
 //! |---|---|
-//! | eq. 1 / eq. 3, `aₜ = π_θ(sₜ) + εₜ`, one [`exploration::Exploration`] per method | [`exploration`] |
-//! | §3.2, `Σ_φ = A_φ A_φᵀ` from raw outputs, the Gaussian log-density | [`mvn`] |
-//! | §3.2, the covariance network | [`nets`] (`CovMlp`, `GlobalCov`) |
-//! | eq. 2, the NLL fit every 1000 steps; eq. 3's sampling; §3.4 shut-off | [`dgn`] |
-//! | the RLPD/TD3 base DGN modifies | [`td3`], [`replay`]; its critic's fast path [`fused`] |
-//! | the baselines: BC, IBRL's soft choice, RFT's BC term, IQL | [`bc`], [`ibrl`], [`rft`], [`iql`] |
-//! | each method's learner behind one type | [`agent`] |
-//! | the training loop; evaluation and warm-up episodes | [`train`]; [`rollout`] |
+//! | eq. 1 / eq. 3, `aₜ = π_θ(sₜ) + εₜ`, one exploration per method | `src/exploration.rs` |
+//! | §3.2, `Σ_φ = A_φ A_φᵀ` from raw outputs, the Gaussian log-density | `src/mvn.rs` |
+//! | §3.2, the covariance network (`CovMlp`, `GlobalCov`) | `src/nets/cov.rs` |
+//! | eq. 2, the NLL fit every 1000 steps; eq. 3's sampling; §3.4 shut-off | `src/dgn.rs` |
+//! | the RLPD/TD3 base DGN modifies | `src/td3.rs`, `src/replay.rs`; its fast path `src/fused/` |
+//! | the baselines: BC, IBRL's soft choice, RFT's BC term, IQL | `src/bc.rs`, `src/ibrl.rs`, `src/rft.rs`, `src/iql.rs` |
+//! | each method's learner behind one type | `src/agent.rs` |
+//! | the training loop; evaluation and warm-up episodes | `src/train.rs`; `src/rollout.rs` |
 //!
-//! * [`mvn`]: the multivariate normal `N(μ, L Lᵀ)` built from raw network outputs, with a
-//!   hand-written forward substitution and plain-`f64` references.
-//! * [`nets`]: the actor, the batched critic ensemble, the DGN covariance MLP and its global
-//!   ablation, the BC policy, and the `paper` / `cpu` size presets, as burn 0.22 modules.
-//! * [`config`]: every hyper-parameter as a serde field with the official default.
-//! * [`fused`]: the default learner of the critic ensemble and the actor, hand-written forward
-//!   and backward passes on `gemm` with one-pass Adam and Polyak, tested against burn's
-//!   autodiff (`td3.learner = "burn"`).
+//! # Guarantees
+//!
+//! * **Determinism.** All randomness is counter-based, derived from `seed`: with a
+//!   deterministic env, the same config, demos and thread count give bit-identical logs,
+//!   checkpoints and policy (evaluations do not depend on the thread count).
+//! * **Exact resume.** Checkpoints are written atomically at episode ends; a run killed at any
+//!   moment and restarted with `resume = true` continues to the same result as one never
+//!   interrupted.
+//!
+//! # Modules
+//!
+//! The crate root is the supported API; [`report`] holds what an [`Observer`] receives, and
+//! [`advanced`] the building blocks (nets, maths, agents, replay) for benchmarks and research
+//! code, without a stability promise.
+
+#![warn(missing_docs)]
 
 /// A fieldless enum (`named_enum! { "what it is"; enum … }`) with one lowercase name per variant: serde (de)serialises it by that name,
 /// `name()` returns it and `parse()` reads it back with an error listing every name, from one
@@ -68,36 +141,105 @@ macro_rules! named_enum {
     };
 }
 
-pub mod agent;
-pub mod bc;
-pub mod checkpoint;
-pub mod config;
-pub mod dgn;
-pub mod env;
-pub mod exploration;
-pub mod fused;
-pub mod ibrl;
-pub mod iql;
-pub mod mvn;
-pub mod nets;
-pub mod polyak;
-pub mod replay;
-pub mod rft;
-pub mod rng;
-pub mod rollout;
-pub mod td3;
-pub mod tensorboard;
-pub mod tensors;
-pub mod train;
-pub mod trajectory;
+mod agent;
+mod bc;
+mod checkpoint;
+mod config;
+mod dgn;
+mod env;
+mod exploration;
+mod fused;
+mod ibrl;
+mod iql;
+mod mvn;
+mod nets;
+mod policy;
+mod polyak;
+mod replay;
+mod rft;
+mod rng;
+mod rollout;
+mod td3;
+mod tensorboard;
+mod tensors;
+mod train;
+mod trajectory;
 
-/// The burn version the nets are built with, for callers that touch modules or devices.
-pub use burn;
-pub use config::{Algo, TrainConfig};
+pub use bc::{BcConfig, BcSelect};
+pub use config::{Algo, DemoConfig, DemoCut, TrainConfig};
+pub use dgn::DgnConfig;
 pub use env::{Env, EnvError, EnvErrorKind, Step};
-pub use mvn::MultivariateNormal;
+pub use ibrl::IbrlConfig;
+pub use iql::IqlConfig;
 pub use nets::Preset;
+pub use policy::Policy;
+pub use replay::ReplayConfig;
+pub use rft::{RftConfig, RftReference};
+pub use rollout::EnvFactory;
+pub use td3::{Learner, Td3Config};
+pub use train::{train, Observer, Silent, TrainError, Trained};
 pub use trajectory::Trajectory;
+
+/// What a run reports: the rows an [`Observer`] receives, which are also the rows of the run
+/// directory's CSVs, and the tags under which they go to TensorBoard.
+pub mod report {
+    pub use crate::agent::AgentStats;
+    pub use crate::checkpoint::EnvFailures;
+    pub use crate::dgn::RefitStats;
+    pub use crate::exploration::NoiseUsed;
+    pub use crate::rollout::EvalRow;
+    pub use crate::td3::UpdateStats;
+    pub use crate::train::{
+        EpisodeRow, Summary, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
+    };
+}
+
+/// The building blocks under [`train`], for benchmarks, profiling, the `dgn` binary and tests:
+/// the nets, the fused learner, TD3 and DGN's model, the replay, the counter-based RNG streams,
+/// the TensorBoard reader. These follow the implementation and may change in any release; the
+/// crate root is the supported API.
+pub mod advanced {
+    /// The burn version the nets are built with, for callers that touch modules or devices.
+    pub use burn;
+
+    pub use crate::config::set_toml_key;
+    pub use crate::polyak::soft_update;
+    pub use crate::tensors::host;
+    pub use crate::train::train_with_extra_keys;
+
+    /// The networks as burn modules (see the crate docs' table).
+    pub mod nets {
+        pub use crate::nets::*;
+    }
+    /// The multivariate normal `N(μ, L Lᵀ)` from raw network outputs.
+    pub mod mvn {
+        pub use crate::mvn::*;
+    }
+    /// The fused critic-ensemble and actor learner.
+    pub mod fused {
+        pub use crate::fused::*;
+    }
+    /// The TD3 agent RLPD, DGN, IBRL and RFT build on.
+    pub mod td3 {
+        pub use crate::td3::*;
+    }
+    /// DGN's covariance model and its fit.
+    pub mod dgn {
+        pub use crate::dgn::*;
+    }
+    /// The episode replay.
+    pub mod replay {
+        pub use crate::replay::*;
+    }
+    /// Counter-based random streams.
+    pub mod rng {
+        pub use crate::rng::*;
+    }
+    /// The TensorBoard events writer and reader.
+    pub mod tensorboard {
+        pub use crate::tensorboard::*;
+    }
+}
 
 /// `n`, or the machine's available parallelism for 0.
 pub fn threads(n: usize) -> usize {
@@ -114,8 +256,11 @@ pub fn threads(n: usize) -> usize {
 /// default mmap and trim thresholds, so each op's output was mapped, page-faulted in and
 /// unmapped again: 27 % of a critic update was kernel time (`perf`). Raising the thresholds
 /// makes `rl_train` 1.2–1.35× faster at the cpu preset and 1.2× (default build) to 1.5×
-/// (`x86-v4`) at the paper preset (see `docs/BENCHMARKS.md`); results are bit-identical. [`train::train`] and `dgn bench` call
-/// it; it is idempotent, a no-op off glibc, and returns whether glibc took all three settings.
+/// (`x86-v4`) at the paper preset (see `docs/BENCHMARKS.md`); results are bit-identical.
+///
+/// It changes the whole process's allocator, so [`train`] does not call it: a program that
+/// trains should call it once at start-up (the `dgn` binary and the examples do). It is
+/// idempotent, a no-op off glibc, and returns whether glibc took all three settings.
 pub fn tune_allocator() -> bool {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {

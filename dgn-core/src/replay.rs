@@ -64,13 +64,17 @@ pub fn n_step_targets(rewards: &[f32], n: usize, gamma: f64) -> (Vec<f32>, Vec<f
 /// A sampled minibatch, row-major.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Batch {
+    /// Rows.
     pub size: usize,
+    /// States, `size × obs_dim`.
     pub obs: Vec<f32>,
+    /// Actions, `size × action_dim`.
     pub actions: Vec<f32>,
     /// n-step return `R_t`.
     pub rewards: Vec<f32>,
     /// `γⁿ` or `0`.
     pub bootstrap: Vec<f32>,
+    /// The n-step next states.
     pub next_obs: Vec<f32>,
 }
 
@@ -90,11 +94,13 @@ pub struct EpisodeReplay {
 }
 
 impl EpisodeReplay {
+    /// An empty replay.
     pub fn new(cfg: ReplayConfig) -> Self {
         assert!(cfg.capacity_episodes >= 1 && cfg.n_step >= 1);
         Self { cfg, episodes: VecDeque::new(), starts: vec![0] }
     }
 
+    /// Its settings.
     pub fn config(&self) -> &ReplayConfig {
         &self.cfg
     }
@@ -123,10 +129,12 @@ impl EpisodeReplay {
         }
     }
 
+    /// Episodes stored.
     pub fn episodes(&self) -> usize {
         self.episodes.len()
     }
 
+    /// Transitions stored.
     pub fn transitions(&self) -> usize {
         *self.starts.last().unwrap()
     }

@@ -49,6 +49,7 @@ pub struct RftConfig {
     pub bc_coef: f64,
     /// `bc_loss_dynamic`: weight the BC term by the ratio; off uses ratio 1.
     pub dynamic_ratio: bool,
+    /// Which policy the BC ratio compares with.
     pub reference: RftReference,
 }
 

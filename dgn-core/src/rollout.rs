@@ -17,9 +17,12 @@ use crate::trajectory::Trajectory;
 /// seed (as `seed = (step // log_per_step) · num_eval_episode + i`, `train_rl.py:494-496`).
 pub const EVAL_SEED_BASE: u64 = 1 << 40;
 
-/// Makes environments: one for training, and one per evaluation worker.
+/// Makes environments: one for training, and one per evaluation worker. Any
+/// `Fn() -> Result<E, String> + Sync` closure is one.
 pub trait EnvFactory: Sync {
+    /// The environment made.
     type Env: Env + Send;
+    /// A fresh environment; `Err` stops the run with [`TrainError::Env`].
     fn make(&self) -> Result<Self::Env, String>;
 }
 
@@ -160,10 +163,15 @@ pub fn run_episode<E: Env>(
 /// One row of `eval.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvalRow {
+    /// Env steps of training before it (pretraining evaluations: gradient steps).
     pub step: u64,
+    /// The share of episodes with a successful step.
     pub success_rate: f64,
+    /// The mean sum of rewards.
     pub mean_return: f64,
+    /// Episodes evaluated.
     pub episodes: usize,
+    /// The mean episode length.
     pub mean_length: f64,
     /// Failed resets plus episodes that a step error ended (each such episode is a failure).
     pub env_errors: u64,

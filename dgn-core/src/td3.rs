@@ -106,7 +106,9 @@ impl Default for Td3Config {
 /// Means over the updates of one `rl_train` call.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct UpdateStats {
+    /// Mean critic loss.
     pub critic_loss: f64,
+    /// Mean actor loss.
     pub actor_loss: f64,
     /// Mean online `Q(s, a)` over members and batch.
     pub q_mean: f64,
@@ -126,8 +128,11 @@ pub enum Bootstrap {
 /// demo batch (`q_agent.py:542-592`).
 #[derive(Debug, Clone, Copy)]
 pub struct BcTerm<'a> {
+    /// Demo states.
     pub obs: &'a [f32],
+    /// Demo actions.
     pub actions: &'a [f32],
+    /// Rows.
     pub rows: usize,
     /// `bc_loss_coef · ratio`.
     pub coef: f64,
@@ -138,10 +143,14 @@ pub struct BcTerm<'a> {
 pub enum Critic {
     /// Online module on the autodiff device, target on its plain inner device.
     Burn {
+        /// Online ensemble.
         online: CriticEnsemble,
+        /// Target ensemble.
         target: CriticEnsemble,
+        /// Its optimiser.
         opt: ModuleOptimizer,
     },
+    /// The fused learner.
     Fused(Box<FusedCritic>),
 }
 
@@ -150,10 +159,14 @@ pub enum Critic {
 pub enum Policy {
     /// Online module on the autodiff device, target on its plain inner device.
     Burn {
+        /// Online actor.
         online: Actor,
+        /// Target actor.
         target: Actor,
+        /// Its optimiser.
         opt: ModuleOptimizer,
     },
+    /// The fused learner.
     Fused(Box<FusedActor>),
 }
 
@@ -161,9 +174,13 @@ pub enum Policy {
 /// it (burn records, or the fused learner's own files).
 #[derive(Module, Debug)]
 pub struct Td3Nets {
+    /// Online actor.
     pub actor: Actor,
+    /// Target actor.
     pub actor_target: Actor,
+    /// Online critics.
     pub critic: CriticEnsemble,
+    /// Target critics.
     pub critic_target: CriticEnsemble,
 }
 
@@ -225,9 +242,13 @@ fn record_err(file: &'static str) -> impl Fn(burn::store::RecordError) -> String
 
 /// The TD3/RLPD learner: online nets on an autodiff device, targets on its plain inner device.
 pub struct Td3Agent {
+    /// The settings.
     pub cfg: Td3Config,
+    /// The actor and its learner.
     pub actor: Policy,
+    /// The critics and their learner.
     pub critic: Critic,
+    /// How targets bootstrap.
     pub bootstrap: Bootstrap,
     /// Plain-device copy of the online actor for rollouts and DGN's deltas, refreshed after
     /// every actor step.
@@ -287,6 +308,7 @@ impl Td3Agent {
         }
     }
 
+    /// The autodiff device of the online nets.
     pub fn device(&self) -> &Device {
         &self.device
     }

@@ -149,6 +149,7 @@ impl EventWriter {
         Ok(w)
     }
 
+    /// The events file.
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -164,6 +165,7 @@ impl EventWriter {
         self.record(&event(now(), step, &session_start_field()))
     }
 
+    /// Flushes to disk.
     pub fn flush(&mut self) -> io::Result<()> {
         self.file.flush()
     }
@@ -199,8 +201,11 @@ fn hostname() -> String {
 /// A decoded `Event` (the fields [`EventWriter`] writes; others are skipped).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Event {
+    /// Seconds since the epoch.
     pub wall_time: f64,
+    /// The step.
     pub step: i64,
+    /// The file-version record's value, if this is one.
     pub file_version: Option<String>,
     /// `(tag, simple_value)` of each summary value that has one.
     pub scalars: Vec<(String, f32)>,

@@ -8,11 +8,6 @@ pub fn matrix(data: &[f32], rows: usize, cols: usize, device: &Device) -> Tensor
     Tensor::from_data(TensorData::new(data.to_vec(), [rows, cols]), device)
 }
 
-/// A `[n]` tensor from host data.
-pub fn vector(data: &[f32], device: &Device) -> Tensor<1> {
-    Tensor::from_data(TensorData::new(data.to_vec(), [data.len()]), device)
-}
-
 /// The values of a float tensor, row-major.
 pub fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().expect("float tensor")

@@ -39,7 +39,7 @@ use burn::tensor::Device;
 use crate::agent::{Agent, AgentStats, Batches};
 use crate::bc::{BcLearner, BcSelect, DemoPairs};
 use crate::checkpoint::{self, Counters, EnvFailures};
-use crate::config::{Algo, TrainConfig};
+use crate::config::{Algo, DemoCut, TrainConfig};
 use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
 use crate::env::{Env, EnvError};
 use crate::exploration::{Exploration, NoiseUsed};
@@ -53,29 +53,54 @@ use crate::td3::{Bootstrap, Td3Agent, UpdateStats};
 use crate::tensorboard::EventWriter;
 use crate::trajectory::Trajectory;
 
-pub use crate::rollout::{evaluate, EnvFactory, EvalPolicy, EvalRow, EvalSettings, EVAL_SEED_BASE};
-use crate::rollout::{reset_retrying, warmup_episode, WarmupPolicy};
+use crate::policy::Policy;
+use crate::rollout::{
+    evaluate, reset_retrying, warmup_episode, EnvFactory, EvalPolicy, EvalRow, EvalSettings,
+    WarmupPolicy,
+};
 
 /// Errors of a run, each naming what failed.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
+    /// The config failed [`TrainConfig::validate`] (the message names the keys).
     #[error("invalid config: {0}")]
     Config(String),
+    /// The [`EnvFactory`] could not make an environment.
     #[error("environment: {0}")]
     Env(String),
+    /// The demos do not fit the run (too few, other dims, or against [`crate::DemoCut`]).
     #[error("demos: {0}")]
     Demos(String),
+    /// Reading or writing a file of the run directory failed.
     #[error("{path}: {msg}")]
-    Io { path: PathBuf, msg: String },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        msg: String,
+    },
+    /// A checkpoint could not be written or restored.
     #[error("checkpoint {path}: {msg}")]
-    Checkpoint { path: PathBuf, msg: String },
+    Checkpoint {
+        /// The checkpoint directory.
+        path: PathBuf,
+        /// What went wrong.
+        msg: String,
+    },
     /// `count` (= `max_consecutive_env_failures`) env failures in a row; `last` is the last.
     #[error(
         "the environment failed {count} times in a row, reaching max_consecutive_env_failures \
          = {count}; the last failure, in {during}: {last}. No checkpoint or DONE was written for \
          this point: resuming continues from the last checkpoint"
     )]
-    EnvFailures { count: u64, during: String, last: EnvError },
+    EnvFailures {
+        /// Failures in a row.
+        count: u64,
+        /// Where the last one happened.
+        during: String,
+        /// The last failure.
+        last: EnvError,
+    },
 }
 
 impl EnvFailures {
@@ -103,12 +128,17 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
 /// One row of `train.csv`: a finished training episode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EpisodeRow {
+    /// The episode's index in the run, from 0.
     pub episode: u64,
     /// Env steps after this episode.
     pub step: u64,
+    /// Env steps of the episode.
     pub length: usize,
+    /// The sum of its rewards.
     pub ret: f64,
+    /// Whether any step reported [`Step::success`](crate::Step::success).
     pub success: bool,
+    /// Which exploration chose its last action.
     pub noise: NoiseUsed,
     /// Success rate of the last 10 training episodes (the shut-off's window).
     pub recent_success: f64,
@@ -120,9 +150,11 @@ pub struct EpisodeRow {
     pub bc_share: Option<f64>,
     /// The run's env failures so far (this episode's included).
     pub env_failures: EnvFailures,
+    /// Wall-clock seconds of the run so far (over all its starts).
     pub wall_s: f64,
 }
 
+/// `train.csv`'s header: one column per [`EpisodeRow`] field.
 pub const TRAIN_CSV_HEADER: &str = "episode,step,length,return,success,noise,recent_success,\
 critic_loss,actor_loss,q_mean,dgn_nll,sigma_diag_mean,delta_sq_mean,bc_share,rft_ratio,v_loss,\
 unstable_episodes,failed_resets,wall_s";
@@ -162,6 +194,7 @@ impl EpisodeRow {
     }
 }
 
+/// `eval.csv`'s header: one column per [`EvalRow`] field.
 pub const EVAL_CSV_HEADER: &str = "step,success_rate,mean_return,episodes,mean_length,env_errors";
 
 /// The evaluation CSVs' header before `env_errors`, which a resumed run upgrades.
@@ -210,18 +243,25 @@ fn eval_csv(r: &EvalRow) -> String {
     )
 }
 
-/// What a run reports as it goes (progress bars, printing).
+/// What a run reports as it goes (progress bars, printing). Every method does nothing by
+/// default; [`Silent`] is the observer that reports nothing.
 #[allow(unused_variables)]
 pub trait Observer {
+    /// The run starts (or resumes) at env step `from_step`.
     fn started(&mut self, cfg: &TrainConfig, from_step: u64) {}
     /// Progress of a pretraining phase (`"bc"`, `"rft"`, `"iql"`) in gradient steps.
     fn pretrain(&mut self, phase: &str, done: usize, total: usize) {}
     /// An evaluation during pretraining (its `step` counts gradient steps).
     fn pretrain_eval(&mut self, phase: &str, row: &EvalRow) {}
+    /// `done` of `total` warm-up episodes have run.
     fn warmup(&mut self, done: usize, total: usize) {}
+    /// A training episode finished (its `train.csv` row).
     fn episode(&mut self, row: &EpisodeRow) {}
+    /// An evaluation finished (its `eval.csv` row).
     fn eval(&mut self, row: &EvalRow) {}
+    /// DGN refitted its covariance model at env step `step`.
     fn refit(&mut self, step: u64, stats: &RefitStats) {}
+    /// A checkpoint was written to `dir`.
     fn checkpoint(&mut self, step: u64, dir: &Path) {}
     /// A failed reset or step of a warm-up or training episode (`during` names which); it is
     /// counted, and the run goes on unless it completes `max_consecutive_env_failures` in a row.
@@ -236,15 +276,33 @@ impl Observer for Silent {}
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
+    /// Every evaluation of the run (a resumed run's earlier ones included), as in `eval.csv`.
     pub evals: Vec<EvalRow>,
+    /// Training episodes run.
     pub episodes: u64,
+    /// Env steps run (BC: gradient steps).
     pub steps: u64,
 }
 
-/// Runs (or, with `resume`, continues) a training run in `out`.
+/// What [`train`] returns: the trained policy and how the run went.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    /// The policy at the end of the run; also in the run directory, for [`Policy::load`].
+    pub policy: Policy,
+    /// The evaluations and counts.
+    pub summary: Summary,
+}
+
+/// Runs (or, with `resume`, continues from its latest checkpoint) a training run in the run
+/// directory `out`, and returns the trained policy.
 ///
-/// `demos` are the first demonstrations in index order, their states stacked exactly as the
-/// env's observations are: at least `demos.num`, and at least `bc.num_demos` where BC is trained.
+/// `factory` makes the environments (one to train in, one per evaluation thread). `demos` are
+/// the demonstrations in index order, their states laid out exactly as the env's observations:
+/// the first `demos.num` are used (at least that many must be given; BC and IBRL's BC policy take
+/// the first `bc.num_demos`). How each demo enters the replay is [`crate::DemoCut`].
+///
+/// `out` receives `config.toml`, the CSV logs and TensorBoard events, `checkpoints/`, the
+/// newest policy in `policy/` and, at the end, `DONE` (see the [module docs](self)).
 pub fn train<F: EnvFactory>(
     cfg: &TrainConfig,
     factory: &F,
@@ -252,13 +310,31 @@ pub fn train<F: EnvFactory>(
     out: &Path,
     resume: bool,
     observer: &mut dyn Observer,
-) -> Result<Summary, TrainError> {
+) -> Result<Trained, TrainError> {
+    train_with_extra_keys(cfg, "", factory, demos, out, resume, observer)
+}
+
+/// [`train`], with top-level keys of the caller's own (TOML, e.g. the `dgn` binary's
+/// `task = "lift"`) written first in the run's `config.toml`. They must not be keys of
+/// [`TrainConfig`]; the rest of the file is `cfg.to_toml()`.
+pub fn train_with_extra_keys<F: EnvFactory>(
+    cfg: &TrainConfig,
+    extra_keys: &str,
+    factory: &F,
+    demos: &[Trajectory],
+    out: &Path,
+    resume: bool,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
     cfg.validate().map_err(TrainError::Config)?;
-    crate::tune_allocator();
+    let config_file = config_file_text(cfg, extra_keys)?;
     fs::create_dir_all(out).map_err(io_err(out))?;
-    fs::write(out.join("config.toml"), cfg.to_toml()).map_err(io_err(out))?;
+    fs::write(out.join("config.toml"), config_file).map_err(io_err(out))?;
     if cfg.algo == Algo::Bc {
-        return behaviour_cloning(cfg, factory, demos, out, observer).map(|(_, s)| s);
+        let (actor, summary) = behaviour_cloning(cfg, factory, demos, out, observer)?;
+        let (obs_dim, action_dim) = actor.dims();
+        let policy = Policy::new(EvalPolicy::Mean(actor), obs_dim, action_dim);
+        return Ok(Trained { policy, summary });
     }
     // `DONE` marks a finished run for sweeps and `ibrl.bc_run`; a (re)started run is not one.
     let _ = fs::remove_file(out.join("DONE"));
@@ -289,8 +365,29 @@ pub fn train<F: EnvFactory>(
             run.checkpoint_if_due(observer)?;
         }
     }
+    let policy = run.policy();
+    save_policy(&policy, cfg, out)?;
     fs::write(out.join("DONE"), "").map_err(io_err(out))?;
-    Ok(run.summary())
+    Ok(Trained { policy, summary: run.summary() })
+}
+
+/// `config.toml`: the caller's `extra_keys`, then `cfg`.
+fn config_file_text(cfg: &TrainConfig, extra_keys: &str) -> Result<String, TrainError> {
+    let extra: toml::Table = toml::from_str(extra_keys)
+        .map_err(|e| TrainError::Config(format!("extra config keys: {e}")))?;
+    let own = toml::Table::try_from(cfg).expect("config serialises");
+    if let Some(k) = extra.keys().find(|k| own.contains_key(*k)) {
+        return Err(TrainError::Config(format!("extra config key `{k}` is a TrainConfig key")));
+    }
+    let extra =
+        if extra.is_empty() { String::new() } else { toml::to_string(&extra).expect("a table") };
+    Ok(extra + &cfg.to_toml())
+}
+
+/// Writes the run's newest policy (`policy/`).
+fn save_policy(policy: &Policy, cfg: &TrainConfig, out: &Path) -> Result<(), TrainError> {
+    let dir = out.join("policy");
+    policy.save(&dir, cfg).map_err(|msg| TrainError::Io { path: dir, msg })
 }
 
 /// A finished training episode, before it is logged.
@@ -696,9 +793,16 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let root = self.out.join("checkpoints");
         let dir = checkpoint::save(&root, &self.agent, &self.exploration, &self.replay, &self.c)
             .map_err(ckpt(&root))?;
+        save_policy(&self.policy(), self.cfg, self.out)?;
         observer.checkpoint(self.c.step, &dir);
         self.last_ckpt = self.c.step;
         Ok(())
+    }
+
+    /// The agent's deterministic policy (see [`Policy`]).
+    fn policy(&self) -> Policy {
+        let eval = self.agent.eval_policy(&self.exploration);
+        Policy::new(eval, self.env.obs_dim(), self.env.action_dim())
     }
 
     fn wall(&self) -> f64 {
@@ -796,17 +900,23 @@ fn check_demo_dims(
     Ok(())
 }
 
-/// The frozen demo buffer: each demo cut at its first reward (`rl/replay.py:247-249`).
+/// The frozen demo buffer: each demo as [`DemoCut`] says (by default cut at its first reward,
+/// `rl/replay.py:247-249`).
 fn demo_buffer(cfg: &TrainConfig, demos: &[Trajectory]) -> Result<EpisodeReplay, TrainError> {
     let mut buf = EpisodeReplay::new(cfg.replay.clone());
     for (k, d) in demos.iter().enumerate() {
-        let cut = d.truncated_at_first_reward().ok_or_else(|| {
-            TrainError::Demos(format!(
-                "demo {k} has no step with reward 1; the replay preload cuts each demo at its \
-                 first success (rl/replay.py:247-249)"
-            ))
-        })?;
-        buf.add(cut);
+        let kept = match cfg.demos.cut {
+            DemoCut::Whole => d.clone(),
+            DemoCut::FirstReward => d.truncated_at_first_reward().ok_or_else(|| {
+                TrainError::Demos(format!(
+                    "demo {k} has no step with reward ≥ 1; with demos.cut = \"first_reward\" (the \
+                     default, for sparse 0/1 success rewards) each demo is cut right after its \
+                     first such step (rl/replay.py:247-249). For dense or other rewards set \
+                     demos.cut = \"whole\" to keep every demo as recorded"
+                ))
+            })?,
+        };
+        buf.add(kept);
     }
     Ok(buf)
 }
@@ -818,7 +928,7 @@ fn ckpt(path: &Path) -> impl Fn(String) -> TrainError + '_ {
 // ---- behaviour cloning -------------------------------------------------------------------------
 
 /// The BC file of a finished BC run directory, by [`BcSelect`].
-pub fn bc_file(dir: &Path, select: BcSelect) -> PathBuf {
+fn bc_file(dir: &Path, select: BcSelect) -> PathBuf {
     dir.join(match select {
         BcSelect::Best => "bc_best.bpk",
         BcSelect::Last => "bc_last.bpk",
@@ -828,7 +938,7 @@ pub fn bc_file(dir: &Path, select: BcSelect) -> PathBuf {
 /// Trains BC on the first `bc.num_demos` demos (`demos.num` if 0) into `out`: `eval.csv` (its
 /// `step` counts gradient steps), `bc_best.bpk`, `bc_last.bpk`, then `DONE`. Deterministic, so
 /// an interrupted BC run simply starts over. Returns the selected policy.
-pub fn behaviour_cloning<F: EnvFactory>(
+fn behaviour_cloning<F: EnvFactory>(
     cfg: &TrainConfig,
     factory: &F,
     demos: &[Trajectory],
@@ -896,8 +1006,10 @@ pub fn behaviour_cloning<F: EnvFactory>(
         save(&bc_file(out, BcSelect::Last))?;
         evals.push(row);
     }
-    fs::write(out.join("DONE"), "").map_err(io_err(out))?;
     let chosen = load_bc(out, cfg, &nets, &plain)?;
+    let (obs_dim, action_dim) = chosen.dims();
+    save_policy(&Policy::new(EvalPolicy::Mean(chosen.clone()), obs_dim, action_dim), cfg, out)?;
+    fs::write(out.join("DONE"), "").map_err(io_err(out))?;
     Ok((chosen, Summary { evals, episodes: 0, steps: total as u64 }))
 }
 
@@ -1096,7 +1208,7 @@ impl Tb {
 }
 
 /// Parses an `eval.csv` row.
-pub fn parse_eval_row(line: &str) -> Option<EvalRow> {
+fn parse_eval_row(line: &str) -> Option<EvalRow> {
     let f: Vec<&str> = line.split(',').collect();
     Some(EvalRow {
         step: f.first()?.parse().ok()?,

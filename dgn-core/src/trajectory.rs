@@ -6,19 +6,27 @@ use std::io::{self, Read, Write};
 /// after it, for `t = 0..len`. The final state `s_T` is not stored (the official replay never
 /// stores it either, see [`crate::replay`]).
 #[derive(Debug, Clone, PartialEq)]
+///
+/// A demo is one of these, built with [`new`](Self::new) and [`push`](Self::push) from the
+/// states the env returned and the expert's actions. Set `success` for a demo that solved the
+/// task; with the default [`DemoCut`](crate::DemoCut) its rewards must reach 1.
 pub struct Trajectory {
+    /// The state dimension.
     pub obs_dim: usize,
+    /// The action dimension.
     pub action_dim: usize,
     /// `len × obs_dim`, row-major.
     pub obs: Vec<f32>,
     /// `len × action_dim`, row-major.
     pub actions: Vec<f32>,
+    /// `len` rewards, `r_t` after `a_t`.
     pub rewards: Vec<f32>,
     /// The task was solved in this episode.
     pub success: bool,
 }
 
 impl Trajectory {
+    /// An empty trajectory.
     pub fn new(obs_dim: usize, action_dim: usize) -> Self {
         Self {
             obs_dim,
@@ -31,6 +39,9 @@ impl Trajectory {
     }
 
     /// Appends `(s_t, a_t, r_t)`.
+    ///
+    /// # Panics
+    /// If `obs` or `action` has the wrong length.
     pub fn push(&mut self, obs: &[f32], action: &[f32], reward: f32) {
         assert_eq!(obs.len(), self.obs_dim, "state dimension");
         assert_eq!(action.len(), self.action_dim, "action dimension");
@@ -39,18 +50,22 @@ impl Trajectory {
         self.rewards.push(reward);
     }
 
+    /// Steps stored.
     pub fn len(&self) -> usize {
         self.rewards.len()
     }
 
+    /// No steps stored.
     pub fn is_empty(&self) -> bool {
         self.rewards.is_empty()
     }
 
+    /// `s_t`.
     pub fn obs_row(&self, t: usize) -> &[f32] {
         &self.obs[t * self.obs_dim..(t + 1) * self.obs_dim]
     }
 
+    /// `a_t`.
     pub fn action_row(&self, t: usize) -> &[f32] {
         &self.actions[t * self.action_dim..(t + 1) * self.action_dim]
     }
@@ -58,7 +73,7 @@ impl Trajectory {
     /// The demo as the official replay preload keeps it: cut right after its first `reward == 1`
     /// step (`terminals = rewards`, `rl/replay.py:247-249, 294-297`). `None` if no step is
     /// rewarded.
-    pub fn truncated_at_first_reward(&self) -> Option<Trajectory> {
+    pub(crate) fn truncated_at_first_reward(&self) -> Option<Trajectory> {
         let end = self.rewards.iter().position(|r| *r >= 1.0)? + 1;
         Some(Trajectory {
             obs_dim: self.obs_dim,
@@ -71,7 +86,7 @@ impl Trajectory {
     }
 
     /// Little-endian binary form (for checkpoints).
-    pub fn write_to(&self, w: &mut impl Write) -> io::Result<()> {
+    pub(crate) fn write_to(&self, w: &mut impl Write) -> io::Result<()> {
         for v in [self.obs_dim, self.action_dim, self.len(), self.success as usize] {
             w.write_all(&(v as u64).to_le_bytes())?;
         }
@@ -82,7 +97,7 @@ impl Trajectory {
     }
 
     /// Reads what [`write_to`](Self::write_to) wrote.
-    pub fn read_from(r: &mut impl Read) -> io::Result<Trajectory> {
+    pub(crate) fn read_from(r: &mut impl Read) -> io::Result<Trajectory> {
         let mut u = [0u64; 4];
         for v in &mut u {
             let mut b = [0u8; 8];

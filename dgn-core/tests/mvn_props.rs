@@ -5,7 +5,7 @@
 //! only has to cover the f32 arithmetic of the implementation.
 
 use burn::tensor::{Device, Distribution, Tensor, TensorData};
-use dgn_core::mvn::{self, reference, tril_len};
+use dgn_core::advanced::mvn::{self, reference, tril_len};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;

@@ -9,13 +9,26 @@ use std::sync::atomic::{AtomicU64, AtomicU8, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use dgn_core::replay::EpisodeReplay;
-use dgn_core::tensorboard::{read_events, Event, SESSION_START};
-use dgn_core::train::{
-    train, Observer, Silent, TrainError, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS,
-    TRAIN_CSV_HEADER,
+use dgn_core::advanced::replay::EpisodeReplay;
+use dgn_core::advanced::tensorboard::{read_events, Event, SESSION_START};
+use dgn_core::report::{
+    Summary, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
 };
-use dgn_core::{Env, EnvError, Step, TrainConfig, Trajectory};
+use dgn_core::{
+    Env, EnvError, EnvFactory, Observer, Policy, Silent, Step, TrainConfig, TrainError, Trajectory,
+};
+
+/// [`dgn_core::train`], returning the summary alone.
+fn train<F: EnvFactory>(
+    cfg: &TrainConfig,
+    factory: &F,
+    demos: &[Trajectory],
+    out: &Path,
+    resume: bool,
+    observer: &mut dyn Observer,
+) -> Result<Summary, TrainError> {
+    dgn_core::train(cfg, factory, demos, out, resume, observer).map(|t| t.summary)
+}
 
 /// Reach a random goal in the plane: state `[x, y, gx, gy]`, action = velocity / 0.1, success
 /// within 0.1 of the goal, 30 steps.
@@ -45,7 +58,7 @@ impl Env for Reach {
         2
     }
     fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
-        let u = |k: u64| (dgn_core::rng::mix64(seed ^ k) % 10_000) as f32 / 5_000.0 - 1.0;
+        let u = |k: u64| (dgn_core::advanced::rng::mix64(seed ^ k) % 10_000) as f32 / 5_000.0 - 1.0;
         self.pos = [u(1) * 0.5, u(2) * 0.5];
         self.goal = [u(3) * 0.8, u(4) * 0.8];
         self.t = 0;
@@ -100,7 +113,6 @@ fn config(algo: &str, steps: u64) -> TrainConfig {
     };
     TrainConfig::from_toml(&format!(
         r#"
-        task = "reach"
         algo = "{algo}"
         preset = "cpu"
         hidden = 32
@@ -157,6 +169,20 @@ fn train_rows(dir: &Path) -> Vec<String> {
         .lines()
         .map(|l| l.rsplit_once(',').map(|(a, _)| a.to_string()).unwrap_or_default())
         .collect()
+}
+
+/// The policy `train` returned equals the one `Policy::load` reads from its run directory, and
+/// has the env's dims.
+fn assert_policy_round_trips(trained: &Policy, dir: &Path) {
+    let loaded = Policy::load(dir).unwrap();
+    assert_eq!((loaded.obs_dim(), loaded.action_dim()), (4, 2));
+    for s in [[0.0, 0.0, 0.5, -0.5], [0.3, -0.2, -0.6, 0.1]] {
+        let a = loaded.act(&s);
+        assert_eq!(a.len(), 2);
+        assert!(a.iter().all(|x| (-1.0..=1.0).contains(x)), "{a:?}");
+        assert_eq!(trained.act(&s), a);
+    }
+    assert!(loaded.try_act(&[0.0]).unwrap_err().contains("expected obs_dim = 4"));
 }
 
 /// Scalars by tag: `(step, value)` in order.
@@ -236,7 +262,8 @@ fn assert_tensorboard_mirrors_csvs(dir: &Path, files: &[(&str, &str)]) {
 fn a_dgn_run_writes_its_config_logs_and_checkpoint() {
     let dir = out_dir("logs");
     let cfg = config("dgn", 300);
-    let summary = train(&cfg, &factory, &demos(8), &dir, false, &mut Silent).unwrap();
+    let trained = dgn_core::train(&cfg, &factory, &demos(8), &dir, false, &mut Silent).unwrap();
+    let summary = trained.summary;
     assert_eq!(summary.steps, 300);
     let steps: Vec<u64> = summary.evals.iter().map(|e| e.step).collect();
     assert_eq!(steps, vec![0, 100, 200, 300]);
@@ -259,6 +286,7 @@ fn a_dgn_run_writes_its_config_logs_and_checkpoint() {
     }
     let resolved = TrainConfig::from_toml(&read(&dir.join("config.toml"))).unwrap();
     assert_eq!(resolved, cfg);
+    assert_policy_round_trips(&trained.policy, &dir);
     // TensorBoard: eval/success_rate is eval.csv's column; one train/return per episode.
     assert_tensorboard_mirrors_csvs(&dir, &[("train.csv", "train"), ("eval.csv", "eval")]);
     let tb = tb_scalars(&dir);
@@ -304,7 +332,7 @@ fn train_toy(
     flaky: bool,
     dir: &Path,
     resume: bool,
-) -> Result<dgn_core::train::Summary, TrainError> {
+) -> Result<Summary, TrainError> {
     if flaky {
         train(cfg, &Faults::new(true).factory(), &demos(8), dir, resume, &mut Silent)
     } else {
@@ -427,9 +455,12 @@ fn every_method_runs_and_logs_its_own_columns() {
     let col = |name: &str| TRAIN_CSV_HEADER.split(',').position(|c| c == name).unwrap();
     for algo in ["rlpd", "dgn", "ibrl", "rft", "iql"] {
         let dir = out_dir(&format!("each-{algo}"));
-        let summary = train(&config(algo, 200), &factory, &demos(8), &dir, false, &mut Silent)
-            .unwrap_or_else(|e| panic!("{algo}: {e}"));
+        let trained =
+            dgn_core::train(&config(algo, 200), &factory, &demos(8), &dir, false, &mut Silent)
+                .unwrap_or_else(|e| panic!("{algo}: {e}"));
+        let summary = trained.summary;
         assert_eq!(summary.evals.iter().map(|e| e.step).collect::<Vec<_>>(), [0, 100, 200]);
+        assert_policy_round_trips(&trained.policy, &dir);
         let rows: Vec<Vec<String>> = read(&dir.join("train.csv"))
             .lines()
             .skip(1)
@@ -492,18 +523,20 @@ fn every_method_runs_and_logs_its_own_columns() {
 fn bc_runs_evaluate_each_epoch_and_keep_best_and_last() {
     let (a, b) = (out_dir("bc-a"), out_dir("bc-b"));
     let cfg = config("bc", 100);
-    let s = train(&cfg, &factory, &demos(8), &a, false, &mut Silent).unwrap();
+    let trained = dgn_core::train(&cfg, &factory, &demos(8), &a, false, &mut Silent).unwrap();
+    let s = trained.summary;
     assert_eq!(s.evals.iter().map(|e| e.step).collect::<Vec<_>>(), [150, 300]);
     for f in ["eval.csv", "bc_best.bpk", "bc_last.bpk", "DONE", "config.toml"] {
         assert!(a.join(f).is_file(), "{f}");
     }
+    assert_policy_round_trips(&trained.policy, &a);
     assert_tensorboard_mirrors_csvs(&a, &[("eval.csv", "bc")]);
     let steps: Vec<i64> = tb_scalars(&a)["bc/success_rate"].iter().map(|s| s.0).collect();
     assert_eq!(steps, [150, 300], "BC's steps count gradient steps");
     train(&cfg, &factory, &demos(8), &b, false, &mut Silent).unwrap();
     assert_eq!(read(&a.join("eval.csv")), read(&b.join("eval.csv")));
     let err = train(
-        &TrainConfig { bc: dgn_core::bc::BcConfig { num_demos: 9, ..cfg.bc.clone() }, ..cfg },
+        &TrainConfig { bc: dgn_core::BcConfig { num_demos: 9, ..cfg.bc.clone() }, ..cfg },
         &factory,
         &demos(8),
         &b,
@@ -639,7 +672,12 @@ fn demos_without_a_reward_are_rejected_by_name() {
     d[1].rewards.iter_mut().for_each(|r| *r = 0.0);
     let dir = out_dir("bad-demo");
     let err = train(&config("dgn", 100), &factory, &d, &dir, false, &mut Silent).unwrap_err();
-    assert!(err.to_string().contains("demo 1 has no step with reward 1"), "{err}");
+    assert!(err.to_string().contains("demo 1 has no step with reward ≥ 1"), "{err}");
+    assert!(err.to_string().contains("demos.cut = \"whole\""), "{err}");
+    // Kept whole, demos need no success reward (dense or negative rewards work the same).
+    d.iter_mut().for_each(|t| t.rewards.iter_mut().for_each(|r| *r -= 0.5));
+    let whole = config("dgn", 100).demo_cut(dgn_core::DemoCut::Whole);
+    train(&whole, &factory, &d, &dir, false, &mut Silent).unwrap();
     let wrong = vec![Trajectory::new(3, 2)];
     let err = train(&config("dgn", 100), &factory, &wrong, &dir, false, &mut Silent).unwrap_err();
     assert!(err.to_string().contains("differ from the env's (4, 2)"), "{err}");
@@ -737,7 +775,7 @@ impl Env for Flaky {
         2
     }
     fn reset(&mut self, seed: u64) -> Result<Vec<f32>, EnvError> {
-        let mix = |salt: u64| dgn_core::rng::mix64(seed ^ salt);
+        let mix = |salt: u64| dgn_core::advanced::rng::mix64(seed ^ salt);
         if self.broken.load(Ordering::SeqCst) == RESETS_FAIL || (self.inject && mix(0xF1) % 5 == 0)
         {
             self.tally.failed_resets.fetch_add(1, Ordering::SeqCst);
@@ -837,7 +875,7 @@ fn injected_env_failures_are_counted_and_their_transitions_dropped() {
     let f = std::fs::File::open(dir.join("checkpoints").join(latest.trim()).join("replay.bin"));
     let replay = EpisodeReplay::read_from(config("dgn", 600).replay, &mut f.unwrap()).unwrap();
     let demo_steps: usize =
-        demos(8).iter().map(|d| d.truncated_at_first_reward().unwrap().len()).sum();
+        demos(8).iter().map(|d| d.rewards.iter().position(|r| *r >= 1.0).unwrap() + 1).sum();
     let unfinished = 600 - count(last, "step");
     assert_eq!(
         replay.transitions() as u64,

@@ -132,7 +132,7 @@ enum Bench {
         default_malloc: bool,
         /// The critic's implementation: fused (default) or burn (the reference path).
         #[arg(long, default_value = "fused", value_parser = parse_learner)]
-        learner: dgn_core::td3::Learner,
+        learner: dgn_core::Learner,
         #[arg(long)]
         json: bool,
     },
@@ -152,10 +152,10 @@ fn bench_peak(threads: usize, json: bool) -> CliResult {
     Ok(())
 }
 
-fn parse_learner(s: &str) -> Result<dgn_core::td3::Learner, String> {
+fn parse_learner(s: &str) -> Result<dgn_core::Learner, String> {
     match s {
-        "fused" => Ok(dgn_core::td3::Learner::Fused),
-        "burn" => Ok(dgn_core::td3::Learner::Burn),
+        "fused" => Ok(dgn_core::Learner::Fused),
+        "burn" => Ok(dgn_core::Learner::Burn),
         _ => Err(format!("unknown critic path {s:?}: expected fused or burn")),
     }
 }
@@ -389,7 +389,7 @@ fn train(a: TrainArgs) -> CliResult {
         let out = a.out.clone().unwrap_or_else(|| {
             PathBuf::from(format!(
                 "runs/{}_{}_{}_seed{}",
-                cfg.task,
+                cfg.task.name(),
                 cfg.algo.name(),
                 cfg.preset.name(),
                 cfg.seed
@@ -405,7 +405,9 @@ fn train(a: TrainArgs) -> CliResult {
         (cfg, out, false)
     };
     eprintln!("run directory {}", out.display());
-    let mut obs = dgn_rs::train::ProgressObserver::new(!a.quiet);
+    let mut obs = dgn_rs::train::ProgressObserver::new(!a.quiet).with_task(cfg.task);
+    // dgn-core leaves the allocator alone; this program opts in (see its docs).
+    dgn_core::tune_allocator();
     let summary = dgn_rs::train::run(&cfg, &out, resume, &mut obs)?;
     drop(obs);
     print!("{}", dgn_rs::train::success_curve(&summary.evals));
@@ -573,7 +575,7 @@ fn bench_learner(
     preset: dgn_core::Preset,
     iters: usize,
     threads: usize,
-    learner: dgn_core::td3::Learner,
+    learner: dgn_core::Learner,
     json: bool,
 ) -> CliResult {
     if iters == 0 {

@@ -254,7 +254,8 @@ pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), St
     fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     write_state(&dir, "running", "")?;
     eprintln!("{} (run {index} of sweep {}), {threads} thread(s)", run.dir, manifest.name);
-    let mut observer = crate::train::ProgressObserver::new(false);
+    let mut observer = crate::train::ProgressObserver::new(false).with_task(cfg.task);
+    dgn_core::tune_allocator();
     // `resume = true` starts afresh where there is no checkpoint yet.
     let result = crate::train::run(&cfg, &dir, true, &mut observer);
     match &result {

@@ -9,12 +9,12 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use dgn_core::{Algo, TrainConfig};
+use dgn_core::Algo;
 use envs::TaskKind;
 use serde::Deserialize;
 
 use crate::demos::DatasetStyle;
-use crate::train::{resolve_config, ConfigRequest};
+use crate::train::{resolve_config, ConfigRequest, RunConfig};
 
 /// The spec file, as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -371,8 +371,9 @@ impl Spec {
 }
 
 /// The run's config, parsed back.
-pub fn run_config(run: &PlannedRun) -> Result<TrainConfig, String> {
-    toml::from_str(&run.config).map_err(|e| format!("manifest entry {}: config: {e}", run.dir))
+pub fn run_config(run: &PlannedRun) -> Result<RunConfig, String> {
+    let err = |e: String| format!("manifest entry {}: config: {e}", run.dir);
+    RunConfig::from_table(toml::from_str(&run.config).map_err(|e| err(e.to_string()))?).map_err(err)
 }
 
 fn safe_char(c: char) -> bool {

@@ -158,7 +158,7 @@ fn a_method_config_file_is_the_base_with_task_substituted() {
     .unwrap();
     let runs = s.expand(&root, Path::new("/x"), &[]).unwrap();
     let cfg = spec::run_config(&runs[0]).unwrap();
-    assert_eq!((cfg.task.as_str(), cfg.bc.epochs), ("can", 2));
+    assert_eq!((cfg.task, cfg.bc.epochs), (envs::TaskKind::Can, 2));
 }
 
 #[test]

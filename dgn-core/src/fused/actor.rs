@@ -84,6 +84,7 @@ impl FusedActor {
         Ok(f)
     }
 
+    /// Parameters of the actor.
     pub fn num_params(&self) -> usize {
         self.len
     }
@@ -350,10 +351,12 @@ impl FusedActor {
         &self.p.grad
     }
 
+    /// Writes the Adam state to `path`.
     pub fn save_adam(&self, path: &Path) -> std::io::Result<()> {
         self.p.save_adam(path)
     }
 
+    /// Reads what `save_adam` wrote.
     pub fn load_adam(&mut self, path: &Path) -> Result<(), String> {
         self.p.load_adam(path)
     }

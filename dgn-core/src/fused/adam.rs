@@ -24,8 +24,11 @@ const CHUNK: usize = 32 * 1024;
 /// Adam's constants; burn's defaults for the betas, the run's ε (`Td3Config::adam_eps`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdamHyper {
+    /// Adam β₁.
     pub beta_1: f32,
+    /// Adam β₂.
     pub beta_2: f32,
+    /// Adam ε.
     pub epsilon: f32,
 }
 
@@ -39,8 +42,11 @@ impl AdamHyper {
 /// Adam's moments and step count for one flat parameter vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AdamState {
+    /// Steps taken.
     pub step: u64,
+    /// First moments.
     pub moment_1: Vec<f32>,
+    /// Second moments.
     pub moment_2: Vec<f32>,
 }
 
@@ -48,20 +54,27 @@ pub struct AdamState {
 /// and Adam's state. The fused critic and actor each own one.
 #[derive(Debug)]
 pub struct TrainedParams {
+    /// Online parameters, flat.
     pub online: Vec<f32>,
+    /// Target (Polyak) parameters.
     pub target: Vec<f32>,
+    /// Gradient buffer.
     pub grad: Vec<f32>,
+    /// Adam state.
     pub adam: AdamState,
+    /// Adam hyper-parameters.
     pub hyper: AdamHyper,
 }
 
 impl TrainedParams {
+    /// Parameters with zero gradient and fresh Adam state.
     pub fn new(online: Vec<f32>, target: Vec<f32>, hyper: AdamHyper) -> Self {
         let n = online.len();
         assert_eq!(target.len(), n);
         Self { online, target, grad: vec![0.0; n], adam: AdamState::new(n), hyper }
     }
 
+    /// The online or target parameters.
     pub fn get(&self, which: Params) -> &[f32] {
         match which {
             Params::Online => &self.online,
@@ -105,6 +118,7 @@ impl TrainedParams {
 const MAGIC: &[u8; 8] = b"DGNADAM1";
 
 impl AdamState {
+    /// Zero moments for `len` parameters.
     pub fn new(len: usize) -> Self {
         Self { step: 0, moment_1: vec![0.0; len], moment_2: vec![0.0; len] }
     }

@@ -52,11 +52,15 @@ const COLS: usize = 128;
 /// The ensemble's dimensions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shape {
+    /// Ensemble members.
     pub members: usize,
     /// `obs_dim + action_dim`.
     pub d_in: usize,
+    /// Hidden width.
     pub hidden: usize,
+    /// Hidden layers.
     pub layers: usize,
+    /// LayerNorm after each hidden layer.
     pub layer_norm: bool,
 }
 
@@ -171,7 +175,9 @@ pub struct FusedCritic {
 /// Which of the two parameter sets a forward uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Params {
+    /// The online parameters.
     Online,
+    /// The target parameters.
     Target,
 }
 
@@ -203,6 +209,7 @@ impl FusedCritic {
         Ok(Self { shape, layout, p, ws: Workspace::default() })
     }
 
+    /// The ensemble's shape.
     pub fn shape(&self) -> Shape {
         self.shape
     }

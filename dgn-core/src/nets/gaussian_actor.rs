@@ -52,8 +52,10 @@ pub struct GaussianActor {
     /// `hidden → action_dim`, clamped to `[log_std_min, log_std_max]`.
     pub log_std: Linear,
     #[module(skip)]
+    /// Lower clamp of the log-std.
     pub log_std_min: f64,
     #[module(skip)]
+    /// Upper clamp of the log-std.
     pub log_std_max: f64,
 }
 
