@@ -39,19 +39,15 @@ named_enum! {
     "demo cut";
     /// How the demos enter the replay and the frozen demo buffer (`demos.cut`). DGN's
     /// covariance fit and BC always use every step of every demo.
+    #[derive(Default)]
     pub enum DemoCut {
         /// The official rule for sparse 0/1 success rewards: each demo is cut right after its
         /// first step with reward ≥ 1, the end of the task (`rl/replay.py:247-249`). A demo
         /// without such a step is an error that names it.
+        #[default]
         FirstReward = "first_reward",
         /// Each demo is kept whole, whatever its rewards (dense, shaped or negative rewards).
         Whole = "whole",
-    }
-}
-
-impl Default for DemoCut {
-    fn default() -> Self {
-        DemoCut::FirstReward
     }
 }
 

@@ -70,7 +70,7 @@ pub struct IqlConfig {
     pub log_std_min: f64,
     /// Upper clamp of the actor's log-std (`iql_agent.py:443`).
     pub log_std_max: f64,
-    /// How Q and V train: `"fused"` (the hand-written ensemble learner of [`crate::fused`]) or
+    /// How Q and V train: `"fused"` (the hand-written ensemble learner of [`crate::advanced::fused`]) or
     /// `"burn"` (autodiff, the reference); the Gaussian actor is always on burn.
     pub learner: Learner,
 }

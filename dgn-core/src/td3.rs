@@ -39,7 +39,7 @@ pub const ACTION_LIMIT: f64 = 1.0 - 1e-6;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Learner {
-    /// Hand-written forward/backward, Adam and Polyak on flat buffers ([`crate::fused`]);
+    /// Hand-written forward/backward, Adam and Polyak on flat buffers ([`crate::advanced::fused`]);
     /// dropout (IBRL's actor) with explicit masks from the run's streams.
     #[default]
     Fused,
@@ -120,7 +120,7 @@ pub struct UpdateStats {
 pub enum Bootstrap {
     /// `a' = clamp(μ̄(s') + clip(ε))`: TD3, RLPD, DGN and RFT.
     Rl,
-    /// IBRL: a soft choice between that and the frozen BC policy's `π_BC(s')` ([`crate::ibrl`]).
+    /// IBRL: a soft choice between that and the frozen BC policy's `π_BC(s')` (`src/ibrl.rs`).
     Ibrl(crate::ibrl::IbrlChoice),
 }
 

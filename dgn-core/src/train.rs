@@ -214,7 +214,7 @@ const EVAL_CSV_HEADER_V2: &str = "step,success_rate,mean_return,episodes,mean_le
 /// A field the CSV leaves empty (a statistic the method lacks, or none yet: before the first
 /// update or refit) writes no scalar. The values are the CSV's, as f32, so TensorBoard shows
 /// what the CSVs hold, and a resumed run can write again, from its CSVs, the kept rows that its
-/// `SessionLog.START` at the checkpoint's step hides (see [`crate::tensorboard`]).
+/// `SessionLog.START` at the checkpoint's step hides (see [`crate::advanced::tensorboard`]).
 pub const TB_TRAIN_COLUMNS: [&str; 15] = [
     "return",
     "success",
@@ -302,7 +302,7 @@ pub struct Trained {
 /// the first `bc.num_demos`). How each demo enters the replay is [`crate::DemoCut`].
 ///
 /// `out` receives `config.toml`, the CSV logs and TensorBoard events, `checkpoints/`, the
-/// newest policy in `policy/` and, at the end, `DONE` (see the [module docs](self)).
+/// newest policy in `policy/` and, at the end, `DONE`.
 pub fn train<F: EnvFactory>(
     cfg: &TrainConfig,
     factory: &F,

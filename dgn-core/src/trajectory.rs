@@ -4,7 +4,7 @@ use std::io::{self, Read, Write};
 
 /// One episode or demonstration: the policy state `s_t` before action `a_t`, and reward `r_t`
 /// after it, for `t = 0..len`. The final state `s_T` is not stored (the official replay never
-/// stores it either, see [`crate::replay`]).
+/// stores it either, see [`crate::advanced::replay`]).
 #[derive(Debug, Clone, PartialEq)]
 ///
 /// A demo is one of these, built with [`new`](Self::new) and [`push`](Self::push) from the

@@ -113,7 +113,7 @@ fn fold(acc: [f32; LANES]) -> f32 {
     v[0]
 }
 
-/// `Σ x` in [`LANES`] lanes.
+/// `Σ x` in `LANES` lanes.
 #[inline(always)]
 pub fn sum(x: &[f32]) -> f32 {
     let mut acc = [0f32; LANES];
@@ -129,7 +129,7 @@ pub fn sum(x: &[f32]) -> f32 {
     fold(acc)
 }
 
-/// `Σ x·y` in [`LANES`] lanes.
+/// `Σ x·y` in `LANES` lanes.
 #[inline(always)]
 pub fn dot(x: &[f32], y: &[f32]) -> f32 {
     debug_assert_eq!(x.len(), y.len());
@@ -295,7 +295,7 @@ simd_fn! {
 }
 
 simd_fn! {
-    /// `Σ x·y` in [`LANES`] lanes, as a row kernel of its own.
+    /// `Σ x·y` in `LANES` lanes, as a row kernel of its own.
     pub fn dot_row(x: &[f32], y: &[f32]) -> f32 {
         dot(x, y)
     }
