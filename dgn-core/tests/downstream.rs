@@ -38,7 +38,8 @@ fn example_binary(name: &str) -> PathBuf {
 /// A scratch crate in a temporary directory, outside the workspace, with dgn-core as a path
 /// dependency and nothing locked: `cargo build --offline` resolves dgn-core's caret requirements
 /// from the local registry cache. It implements `Env`, trains 300 steps of DGN and reloads the
-/// policy. A clean build of burn takes long, so this runs only with `DGN_DOWNSTREAM_CRATE=1`
+/// policy. A clean build of burn takes long (about 9 min on 2 cores; 15 s once built), so this
+/// runs only with `DGN_DOWNSTREAM_CRATE=1`
 /// (`.ci/run` sets it); its target directory, `target/downstream-crate`, is kept between runs.
 #[test]
 fn a_crate_outside_the_workspace_trains_with_dgn_core() {
