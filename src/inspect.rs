@@ -106,7 +106,7 @@ pub fn render(s: &Summary) -> String {
     writeln!(w, "{}", s.file).unwrap();
     writeln!(w, "  task      {}", s.task.as_deref().unwrap_or("unknown")).unwrap();
     if let Some(p) = s.physics {
-        writeln!(w, "  physics   {} (recorded by dgn-rs)", physics_name(p)).unwrap();
+        writeln!(w, "  physics   {} (recorded by dgn-rs)", p.name()).unwrap();
     }
     match (s.lengths.iter().min(), s.lengths.iter().max()) {
         (Some(lo), Some(hi)) => {
@@ -158,13 +158,6 @@ pub fn render(s: &Summary) -> String {
         writeln!(w, "  {}: {} [{blocks}]", p.at, p.message).unwrap();
     }
     out
-}
-
-fn physics_name(p: envs::PhysicsOrder) -> &'static str {
-    match p {
-        envs::PhysicsOrder::Fast => "fast",
-        envs::PhysicsOrder::Robosuite => "robosuite",
-    }
 }
 
 /// What `dgn inspect --for` requires of the file.

@@ -26,45 +26,6 @@ pub struct FileReplay {
     pub demos: Vec<DemoReplay>,
 }
 
-/// Which task a demo file is for: robomimic's `data@env_args` JSON, robosuite's `data@env`, or
-/// an IBRL-style `env_cfg.json` beside the file.
-pub fn detect_task(f: &DemoFile) -> Result<TaskKind, String> {
-    let mut tried = Vec::new();
-    if let Ok(args) = f.attr_string("data", "env_args") {
-        let v: serde_json::Value = serde_json::from_str(&args)
-            .map_err(|e| format!("{}: data@env_args is not JSON: {e}", f.path().display()))?;
-        if let Some(name) = v.get("env_name").and_then(|n| n.as_str()) {
-            return TaskKind::parse(name).ok_or_else(|| {
-                format!("{}: data@env_args names unsupported env {name:?}", f.path().display())
-            });
-        }
-        tried.push("data@env_args (no env_name)");
-    }
-    if let Ok(name) = f.attr_string("data", "env") {
-        return TaskKind::parse(&name).ok_or_else(|| {
-            format!("{}: data@env names unsupported env {name:?}", f.path().display())
-        });
-    }
-    tried.push("data@env");
-    let cfg = f.path().with_file_name("env_cfg.json");
-    if let Ok(text) = std::fs::read_to_string(&cfg) {
-        let v: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", cfg.display()))?;
-        let name = v
-            .get("env_name")
-            .and_then(|n| n.as_str())
-            .ok_or_else(|| format!("{}: expected a string key \"env_name\"", cfg.display()))?;
-        return TaskKind::parse(name)
-            .ok_or_else(|| format!("{}: unsupported env_name {name:?}", cfg.display()));
-    }
-    tried.push("env_cfg.json beside the file");
-    Err(format!(
-        "{}: cannot tell the task (looked at {}); pass --task",
-        f.path().display(),
-        tried.join(", ")
-    ))
-}
-
 /// Replays every demo with robomimic's `reset_to` semantics from its first state and the file's
 /// `model_file`, in `physics` order if given, else the order the file records (dgn-rs demos),
 /// else robosuite's own (robosuite's and robomimic's files). A file with a problem that blocks
@@ -162,13 +123,9 @@ pub fn replay_file(
         });
     }
     let max_qpos_err = out.iter().map(|d| d.max_qpos_err).fold(0.0, f64::max);
-    let physics = match physics {
-        PhysicsOrder::Fast => "fast",
-        PhysicsOrder::Robosuite => "robosuite",
-    };
     Ok(FileReplay {
         file: path.display().to_string(),
-        physics: physics.to_string(),
+        physics: physics.name().to_string(),
         max_qpos_err,
         demos: out,
     })

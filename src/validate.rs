@@ -67,88 +67,125 @@ impl Check {
 /// Checks `demos` of `f` (all demos when `None`) for `task` (else the task the file names).
 /// Never fails: what cannot be read is itself a problem.
 pub fn check(f: &DemoFile, task: Option<TaskKind>, demos: Option<&[String]>) -> Check {
-    let mut out = Check { task, physics: None, problems: Vec::new() };
-    let mut problem = |at: &str, message: String, blocks: Blocks| {
-        out.problems.push(Problem { at: at.to_string(), message, blocks })
-    };
+    let mut problems = Problems(Vec::new());
     let names = match demos {
         Some(d) => d.to_vec(),
         None => match f.demos() {
             Ok(d) if d.is_empty() => {
-                problem("data", "holds no demo_<k> groups".into(), Blocks::Both);
+                problems.add("data", "holds no demo_<k> groups", Blocks::Both);
                 Vec::new()
             }
             Ok(d) => d,
             Err(e) => {
-                problem(&e.path, e.message, Blocks::Both);
+                problems.add(&e.path, e.message, Blocks::Both);
                 Vec::new()
             }
         },
     };
-    if let Ok(args) = f.attr_string("data", "env_args") {
-        match envs::env::physics_of_env_args(&args) {
-            Ok(p) => out.physics = p,
-            // detect_task below reports unparsable JSON.
-            Err(e) if e.contains("not JSON") => {}
-            Err(e) => {
-                problem("data@env_args", without_prefix(&e, "data@env_args "), Blocks::Replay)
-            }
+    let mut physics = None;
+    let env_args = match f.attr_string("data", "env_args").ok().map(|a| serde_json::from_str(&a)) {
+        Some(Ok(v)) => Some(v),
+        Some(Err(e)) => {
+            problems.add("data@env_args", format!("is not JSON: {e}"), Blocks::Both);
+            None
+        }
+        None => None,
+    };
+    if let Some(v) = &env_args {
+        match envs::env::physics_of_env_args(v) {
+            Ok(p) => physics = p,
+            Err(e) => problems.add("data@env_args", e, Blocks::Replay),
         }
     }
-    let prefix = format!("{}: ", f.path().display());
-    let task = match (crate::replay::detect_task(f), task) {
-        (Ok(t), Some(given)) if t != given => {
+    let task = match (stated_task(f, env_args.as_ref()), task) {
+        (Stated::Task(t), Some(given)) if t != given => {
             let msg = format!("names env {:?} ({t}), but the task is {given}", t.env_name());
-            problem("data@env_args", msg, Blocks::Both);
+            problems.add("data@env_args", msg, Blocks::Both);
             Some(given)
         }
-        (Ok(t), _) => Some(t),
+        (Stated::Task(t), _) => Some(t),
+        (Stated::Wrong { at, message }, given) => {
+            problems.add(&at, message, Blocks::Both);
+            given
+        }
         // The caller knows the task; only metadata that is wrong (not absent) is a problem.
-        (Err(e), Some(given)) => {
-            if !e.contains("cannot tell the task") {
-                let (at, msg) = located(&without_prefix(&e, &prefix));
-                problem(&at, msg, Blocks::Both);
-            }
-            Some(given)
-        }
-        (Err(e), None) => {
-            let (at, msg) = located(&without_prefix(&e, &prefix));
-            problem(&at, msg, Blocks::Both);
+        (Stated::Nothing { .. }, Some(given)) => Some(given),
+        (Stated::Nothing { looked_at }, None) => {
+            let msg = format!("cannot tell the task (looked at {looked_at}); pass --task");
+            problems.add("data", msg, Blocks::Both);
             None
         }
     };
-    out.task = task;
     let state_len =
         task.and_then(|t| envs::env::load_scene(&EnvConfig::new(t)).ok()).map(|m| m.state_len());
     for name in &names {
-        check_demo(f, name, task, state_len, &mut out.problems);
+        check_demo(f, name, task, state_len, &mut problems);
     }
-    out
+    Check { task, physics, problems: problems.0 }
 }
 
-/// Splits a [`crate::replay::detect_task`] message into (location, message).
-fn located(msg: &str) -> (String, String) {
-    for at in ["data@env_args", "data@env"] {
-        if let Some(rest) = msg.strip_prefix(&format!("{at} ")) {
-            return (at.to_string(), rest.to_string());
+/// What a file says of its task.
+enum Stated {
+    Task(TaskKind),
+    /// It names something wrong (an unsupported env, JSON that does not parse) at `at`.
+    Wrong {
+        at: String,
+        message: String,
+    },
+    /// It says nothing; `looked_at` lists where we looked.
+    Nothing {
+        looked_at: String,
+    },
+}
+
+/// The task of a demo file, from robomimic's `data@env_args` JSON (already parsed, if the file has
+/// it), robosuite's `data@env`, or an IBRL-style `env_cfg.json` beside the file.
+fn stated_task(f: &DemoFile, env_args: Option<&serde_json::Value>) -> Stated {
+    let named = |at: &str, name: &str| match TaskKind::parse(name) {
+        Some(t) => Stated::Task(t),
+        None => Stated::Wrong { at: at.into(), message: format!("names unsupported env {name:?}") },
+    };
+    let mut looked_at = Vec::new();
+    if let Some(v) = env_args {
+        if let Some(name) = v.get("env_name").and_then(|n| n.as_str()) {
+            return named("data@env_args", name);
+        }
+        looked_at.push("data@env_args (no env_name)");
+    }
+    if let Ok(name) = f.attr_string("data", "env") {
+        return named("data@env", &name);
+    }
+    looked_at.push("data@env");
+    let cfg = f.path().with_file_name("env_cfg.json");
+    if let Ok(text) = std::fs::read_to_string(&cfg) {
+        let at = cfg.display().to_string();
+        let v: serde_json::Value = match serde_json::from_str(&text) {
+            Ok(v) => v,
+            Err(e) => return Stated::Wrong { at, message: format!("not JSON: {e}") },
+        };
+        return match v.get("env_name").and_then(|n| n.as_str()) {
+            Some(name) => named(&at, name),
+            None => Stated::Wrong { at, message: "expected a string key \"env_name\"".into() },
+        };
+    }
+    looked_at.push("env_cfg.json beside the file");
+    Stated::Nothing { looked_at: looked_at.join(", ") }
+}
+
+/// The problems found so far.
+struct Problems(Vec<Problem>);
+
+impl Problems {
+    fn add(&mut self, at: &str, message: impl Into<String>, blocks: Blocks) {
+        self.0.push(Problem { at: at.to_string(), message: message.into(), blocks });
+    }
+
+    /// A problem at `at` if `a` holds a NaN or an infinity, naming the first one.
+    fn non_finite(&mut self, at: &str, a: &Array2, blocks: Blocks) {
+        if let Some((r, c, v)) = a.first_non_finite() {
+            self.add(at, format!("row {r}, column {c} is {v} (not finite)"), blocks);
         }
     }
-    match msg.split_once(": ") {
-        Some((file, rest)) if file.ends_with("env_cfg.json") => {
-            (file.to_string(), rest.to_string())
-        }
-        _ => ("data".to_string(), msg.to_string()),
-    }
-}
-
-fn without_prefix(s: &str, prefix: &str) -> String {
-    s.strip_prefix(prefix).unwrap_or(s).to_string()
-}
-
-/// The first non-finite entry of `a` as (row, column).
-fn first_non_finite(a: &Array2) -> Option<(usize, usize, f64)> {
-    let cols = a.cols.max(1);
-    a.data.iter().position(|v| !v.is_finite()).map(|i| (i / cols, i % cols, a.data[i]))
 }
 
 fn check_demo(
@@ -156,41 +193,32 @@ fn check_demo(
     name: &str,
     task: Option<TaskKind>,
     state_len: Option<usize>,
-    problems: &mut Vec<Problem>,
+    problems: &mut Problems,
 ) {
     let g = format!("data/{name}");
-    let mut problem = |at: String, message: String, blocks: Blocks| {
-        problems.push(Problem { at, message, blocks })
-    };
-    let finite =
-        |at: &str, a: &Array2, blocks: Blocks, problem: &mut dyn FnMut(String, String, Blocks)| {
-            if let Some((r, c, v)) = first_non_finite(a) {
-                problem(at.to_string(), format!("row {r}, column {c} is {v} (not finite)"), blocks);
-            }
-        };
     let at = format!("{g}/actions");
     let actions = match f.array(&at) {
         Ok(a) => a,
-        Err(e) => return problem(e.path, e.message, Blocks::Both),
+        Err(e) => return problems.add(&e.path, e.message, Blocks::Both),
     };
     let t = actions.rows;
     if actions.cols != 7 {
-        problem(
-            at.clone(),
+        problems.add(
+            &at,
             format!("has shape ({t}, {}); expected (T, 7)", actions.cols),
             Blocks::Both,
         );
     }
     if t == 0 {
-        problem(at.clone(), "is empty: a zero-length demo".into(), Blocks::Both);
+        problems.add(&at, "is empty: a zero-length demo", Blocks::Both);
     }
-    finite(&at, &actions, Blocks::Both, &mut problem);
+    problems.non_finite(&at, &actions, Blocks::Both);
     if let Some((i, v)) =
         actions.data.iter().enumerate().find(|(_, v)| v.is_finite() && !(-1.0..=1.0).contains(*v))
     {
         let (r, c) = (i / actions.cols.max(1), i % actions.cols.max(1));
-        problem(
-            at.clone(),
+        problems.add(
+            &at,
             format!(
                 "row {r}, column {c} is {v}, outside [-1, 1] (robosuite's raw demos store unclipped \
                  deltas; training refuses them)"
@@ -200,12 +228,12 @@ fn check_demo(
     }
     let at = format!("{g}/states");
     match f.array(&at) {
-        Err(e) => problem(e.path, e.message, Blocks::Both),
+        Err(e) => problems.add(&e.path, e.message, Blocks::Both),
         Ok(states) => {
             if states.rows < t {
                 let msg =
                     format!("has {} rows but actions has {t} (one state per action)", states.rows);
-                problem(at.clone(), msg, Blocks::Both);
+                problems.add(&at, msg, Blocks::Both);
             }
             if let (Some(n), Some(task)) = (state_len, task) {
                 if states.cols != n {
@@ -213,10 +241,10 @@ fn check_demo(
                         "has {} columns, but a {task} state [time, qpos, qvel] has {n}",
                         states.cols
                     );
-                    problem(at.clone(), msg, Blocks::Both);
+                    problems.add(&at, msg, Blocks::Both);
                 }
             }
-            finite(&at, &states, Blocks::Both, &mut problem);
+            problems.non_finite(&at, &states, Blocks::Both);
         }
     }
     for key in ["rewards", "dones"] {
@@ -225,50 +253,50 @@ fn check_demo(
             continue;
         }
         match f.array(&at) {
-            Err(e) => problem(e.path, e.message, Blocks::Training),
+            Err(e) => problems.add(&e.path, e.message, Blocks::Training),
             Ok(a) => {
                 if a.cols != 1 || a.rows != t {
                     let msg = format!("has shape ({}, {}); expected ({t},)", a.rows, a.cols);
-                    problem(at.clone(), msg, Blocks::Training);
+                    problems.add(&at, msg, Blocks::Training);
                 }
-                finite(&at, &a, Blocks::Training, &mut problem);
+                problems.non_finite(&at, &a, Blocks::Training);
             }
         }
     }
     if !f.has(&format!("{g}/obs")) {
         let msg = "is missing (training reads the policy state from it; robomimic's \
                    dataset_states_to_obs.py adds obs to raw robosuite demos)";
-        problem(format!("{g}/obs"), msg.into(), Blocks::Training);
+        problems.add(&format!("{g}/obs"), msg, Blocks::Training);
     } else if let Some(task) = task {
         for key in crate::rl_env::state_keys(task) {
             let at = format!("{g}/obs/{key}");
             if !f.has(&at) {
                 let msg = "is missing (training reads it for the policy state)";
-                problem(at, msg.into(), Blocks::Training);
+                problems.add(&at, msg, Blocks::Training);
                 continue;
             }
             match f.array(&at) {
-                Err(e) => problem(e.path, e.message, Blocks::Training),
+                Err(e) => problems.add(&e.path, e.message, Blocks::Training),
                 Ok(a) => {
                     if a.rows != t {
                         let msg = format!("has {} rows but actions has {t}", a.rows);
-                        problem(at.clone(), msg, Blocks::Training);
+                        problems.add(&at, msg, Blocks::Training);
                     }
-                    finite(&at, &a, Blocks::Training, &mut problem);
+                    problems.non_finite(&at, &a, Blocks::Training);
                 }
             }
         }
     }
     let at = format!("{g}@model_file");
     match f.attr_string(&g, "model_file") {
-        Err(e) => problem(
-            e.path,
+        Err(e) => problems.add(
+            &e.path,
             format!("{} (replay rebuilds the scene from it)", e.message),
             Blocks::Replay,
         ),
         Ok(xml) => {
             if let Err(e) = envs::foreign::adapt(&xml, &envs::env::assets_dir(), &at) {
-                problem(at, format!("does not parse as a MuJoCo model: {e}"), Blocks::Replay);
+                problems.add(&at, format!("does not parse as a MuJoCo model: {e}"), Blocks::Replay);
             }
         }
     }

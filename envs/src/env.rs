@@ -77,6 +77,22 @@ pub enum PhysicsOrder {
 }
 
 impl PhysicsOrder {
+    /// The name configs, `data@env_args` and the command line use (serde's, too).
+    pub fn name(self) -> &'static str {
+        match self {
+            PhysicsOrder::Fast => "fast",
+            PhysicsOrder::Robosuite => "robosuite",
+        }
+    }
+
+    /// The order called `s`; the error lists the names.
+    pub fn parse(s: &str) -> Result<PhysicsOrder, String> {
+        [PhysicsOrder::Fast, PhysicsOrder::Robosuite]
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| format!("unknown physics order {s:?}; expected fast or robosuite"))
+    }
+
     /// Sets the controller up for this order: robosuite's extra forward pass at each fresh
     /// update and numpy's linear algebra only for [`PhysicsOrder::Robosuite`].
     fn configure(self, robot: &mut Panda) {
@@ -91,20 +107,17 @@ impl PhysicsOrder {
 /// `env_kwargs` (utils/env_utils.py `create_env_from_metadata`), so the key costs it nothing.
 pub const ENV_ARGS_KEY: &str = "dgn_rs";
 
-/// The physics order a file's `data@env_args` JSON records under [`ENV_ARGS_KEY`]; `Ok(None)` for
-/// files dgn-rs did not write (robosuite's and robomimic's own, simulated in
-/// [`PhysicsOrder::Robosuite`]'s order).
-pub fn physics_of_env_args(env_args: &str) -> Result<Option<PhysicsOrder>, String> {
-    let v: serde_json::Value =
-        serde_json::from_str(env_args).map_err(|e| format!("data@env_args is not JSON: {e}"))?;
-    let Some(ours) = v.get(ENV_ARGS_KEY) else { return Ok(None) };
+/// The physics order a file's parsed `data@env_args` records under [`ENV_ARGS_KEY`]; `Ok(None)`
+/// for files dgn-rs did not write (robosuite's and robomimic's own, simulated in
+/// [`PhysicsOrder::Robosuite`]'s order). Errors describe the value (the location is the caller's).
+pub fn physics_of_env_args(env_args: &serde_json::Value) -> Result<Option<PhysicsOrder>, String> {
+    let Some(ours) = env_args.get(ENV_ARGS_KEY) else { return Ok(None) };
     let physics = ours.get("physics").ok_or_else(|| {
-        format!("data@env_args[{ENV_ARGS_KEY:?}] has no \"physics\" key (expected \"fast\" or \"robosuite\")")
+        format!("[{ENV_ARGS_KEY:?}] has no \"physics\" key (expected \"fast\" or \"robosuite\")")
     })?;
-    serde_json::from_value(physics.clone()).map(Some).map_err(|_| {
-        format!(
-            "data@env_args[{ENV_ARGS_KEY:?}][\"physics\"] is {physics}; expected \"fast\" or \"robosuite\""
-        )
+    let name = physics.as_str().unwrap_or_default();
+    PhysicsOrder::parse(name).map(Some).map_err(|_| {
+        format!("[{ENV_ARGS_KEY:?}][\"physics\"] is {physics}; expected \"fast\" or \"robosuite\"")
     })
 }
 

@@ -27,6 +27,12 @@ impl Array2 {
     pub fn row(&self, i: usize) -> &[f64] {
         &self.data[i * self.cols..(i + 1) * self.cols]
     }
+
+    /// The first NaN or infinity, as (row, column, value).
+    pub fn first_non_finite(&self) -> Option<(usize, usize, f64)> {
+        let cols = self.cols.max(1);
+        self.data.iter().position(|v| !v.is_finite()).map(|i| (i / cols, i % cols, self.data[i]))
+    }
 }
 
 /// An open demonstration file.
@@ -214,6 +220,14 @@ impl DemoFile {
     /// exactly what the env executed.
     pub fn read_demo_with(&self, name: &str, clip_actions: bool) -> Result<Demo, DemoFileError> {
         let g = format!("data/{name}");
+        let finite = |path: &str, a: &Array2| -> Result<(), DemoFileError> {
+            match a.first_non_finite() {
+                None => Ok(()),
+                Some((r, c, v)) => {
+                    Err(self.err(path, format!("row {r}, column {c} is {v} (not finite)")))
+                }
+            }
+        };
         let mut actions = self.array(&format!("{g}/actions"))?;
         if clip_actions {
             for v in &mut actions.data {
@@ -230,12 +244,7 @@ impl DemoFile {
                 format!("expected shape (T, 7), found ({t}, {})", actions.cols),
             ));
         }
-        if let Some((i, v)) = actions.data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(self.err(
-                &format!("{g}/actions"),
-                format!("row {}, column {} is {v} (not finite)", i / 7, i % 7),
-            ));
-        }
+        finite(&format!("{g}/actions"), &actions)?;
         if let Some((i, v)) =
             actions.data.iter().enumerate().find(|(_, v)| !(-1.0..=1.0).contains(*v))
         {
@@ -244,16 +253,6 @@ impl DemoFile {
                 format!("action [{}, {}] = {v} is outside [-1, 1]", i / 7, i % 7),
             ));
         }
-        let finite = |path: &str, a: &Array2| -> Result<(), DemoFileError> {
-            match a.data.iter().position(|v| !v.is_finite()) {
-                None => Ok(()),
-                Some(i) => {
-                    let (r, c) = (i / a.cols.max(1), i % a.cols.max(1));
-                    let v = a.data[i];
-                    Err(self.err(path, format!("row {r}, column {c} is {v} (not finite)")))
-                }
-            }
-        };
         let rows = |path: &str, a: &Array2| -> Result<(), DemoFileError> {
             if a.rows != t {
                 return Err(self.err(path, format!("has {} rows but actions has {t}", a.rows)));

@@ -34,7 +34,7 @@ enum Command {
         task: Option<TaskKind>,
         /// Physics order to replay in (fast or robosuite). Default: the one the file records
         /// (dgn-rs demos), else robosuite's (robosuite's and robomimic's own files).
-        #[arg(long, value_parser = parse_physics)]
+        #[arg(long, value_parser = envs::PhysicsOrder::parse)]
         physics: Option<envs::PhysicsOrder>,
         /// Print one JSON object instead of a table.
         #[arg(long)]
@@ -53,7 +53,7 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Physics order to simulate in (fast or robosuite), recorded in data@env_args.
-        #[arg(long, default_value = "fast", value_parser = parse_physics)]
+        #[arg(long, default_value = "fast", value_parser = envs::PhysicsOrder::parse)]
         physics: envs::PhysicsOrder,
         /// Output HDF5 file.
         #[arg(short = 'o', long = "out")]
@@ -458,14 +458,6 @@ fn plot(a: PlotArgs) -> CliResult {
         print!("{table}");
     }
     Ok(())
-}
-
-fn parse_physics(s: &str) -> Result<envs::PhysicsOrder, String> {
-    match s {
-        "fast" => Ok(envs::PhysicsOrder::Fast),
-        "robosuite" => Ok(envs::PhysicsOrder::Robosuite),
-        _ => Err(format!("unknown physics order {s:?}; expected fast or robosuite")),
-    }
 }
 
 fn parse_task(s: &str) -> Result<TaskKind, String> {
