@@ -1,15 +1,7 @@
 //! The `dgn` binary end to end: real runs and clear, non-zero failures on bad input.
 
-use std::process::Command;
-
-fn dgn(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dgn")).args(args).output().expect("dgn runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::dgn;
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/envs/tests/data/mesh_scene.xml");
 
@@ -51,9 +43,7 @@ const LIFT_DEMO: &str =
     concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/robosuite_lift_demo.hdf5");
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("dgn-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp("cli", name)
 }
 
 #[test]

@@ -2,21 +2,11 @@
 //! exactly, and malformed files fail `inspect`, `replay` and `train` clearly.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::dgn;
 
-fn dgn(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dgn")).args(args).output().expect("dgn runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dgn-demo-files-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+fn tmp(name: &str) -> std::path::PathBuf {
+    common::tmp("demo-files", name)
 }
 
 fn generate(task: &str, n: usize, physics: &str, out: &Path) {

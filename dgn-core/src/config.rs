@@ -182,6 +182,17 @@ impl Default for TrainConfig {
 
 /// Builder methods, one per top-level field: `TrainConfig::dgn().steps(20_000).seed(3)`.
 macro_rules! setters {
+    // A setter whose name differs from the field (`dgn_config` for `dgn`: `dgn()` is taken).
+    ($($(#[$m:meta])* $name:ident => $field:ident: $ty:ty,)+) => {
+        $(
+            $(#[$m])*
+            #[must_use]
+            pub fn $name(mut self, $field: $ty) -> Self {
+                self.$field = $field;
+                self
+            }
+        )+
+    };
     ($($(#[$m:meta])* $field:ident: $ty:ty,)+) => {
         $(
             $(#[$m])*
@@ -306,32 +317,23 @@ impl TrainConfig {
         cov_hidden: usize,
     }
 
-    /// Sets the `[demos]` section.
-    #[must_use]
-    pub fn demos_config(mut self, demos: DemoConfig) -> Self {
-        self.demos = demos;
-        self
-    }
-
-    /// Sets the `[td3]` section.
-    #[must_use]
-    pub fn td3_config(mut self, td3: Td3Config) -> Self {
-        self.td3 = td3;
-        self
-    }
-
-    /// Sets the `[replay]` section.
-    #[must_use]
-    pub fn replay_config(mut self, replay: ReplayConfig) -> Self {
-        self.replay = replay;
-        self
-    }
-
-    /// Sets the `[bc]` section.
-    #[must_use]
-    pub fn bc_config(mut self, bc: BcConfig) -> Self {
-        self.bc = bc;
-        self
+    setters! {
+        /// Sets the `[demos]` section.
+        demos_config => demos: DemoConfig,
+        /// Sets the `[td3]` section.
+        td3_config => td3: Td3Config,
+        /// Sets the `[replay]` section.
+        replay_config => replay: ReplayConfig,
+        /// Sets the `[bc]` section.
+        bc_config => bc: BcConfig,
+        /// Sets the `[dgn]` section.
+        dgn_config => dgn: DgnConfig,
+        /// Sets the `[ibrl]` section.
+        ibrl_config => ibrl: IbrlConfig,
+        /// Sets the `[rft]` section.
+        rft_config => rft: RftConfig,
+        /// Sets the `[iql]` section.
+        iql_config => iql: IqlConfig,
     }
 
     /// Sets `demos.num`, the demos the run learns from.
@@ -345,34 +347,6 @@ impl TrainConfig {
     #[must_use]
     pub fn demo_cut(mut self, cut: DemoCut) -> Self {
         self.demos.cut = cut;
-        self
-    }
-
-    /// Sets the `[dgn]` section.
-    #[must_use]
-    pub fn dgn_config(mut self, dgn: DgnConfig) -> Self {
-        self.dgn = dgn;
-        self
-    }
-
-    /// Sets the `[ibrl]` section.
-    #[must_use]
-    pub fn ibrl_config(mut self, ibrl: IbrlConfig) -> Self {
-        self.ibrl = ibrl;
-        self
-    }
-
-    /// Sets the `[rft]` section.
-    #[must_use]
-    pub fn rft_config(mut self, rft: RftConfig) -> Self {
-        self.rft = rft;
-        self
-    }
-
-    /// Sets the `[iql]` section.
-    #[must_use]
-    pub fn iql_config(mut self, iql: IqlConfig) -> Self {
-        self.iql = iql;
         self
     }
 }
