@@ -38,7 +38,7 @@ fn main() {
     let builder = bindgen::Builder::default()
         .header("wrapper.h")
         .clang_arg(format!("-I{}", include_dir.display()))
-        .allowlist_function("mj_.*|mju_.*")
+        .allowlist_function("mj_.*|mju_.*|mjv_.*|mjr_.*")
         .allowlist_type("mj.*")
         .allowlist_var("mj.*|mju_.*")
         // MuJoCo's error callback may unwind (our safe layer turns fatal errors into panics that

@@ -11,3 +11,4 @@ pub mod rl_env;
 pub mod sweep;
 pub mod train;
 pub mod validate;
+pub mod video;

@@ -59,6 +59,12 @@ impl TaskEnv {
         &self.env
     }
 
+    /// The robosuite env, e.g. to render its simulation; stepping it directly would desync
+    /// the frame stack.
+    pub fn inner_mut(&mut self) -> &mut RobosuiteEnv {
+        &mut self.env
+    }
+
     /// Starts episode `seed` as `dgn demos` records one
     /// ([`envs::record::start_recorded_episode`]) and returns its policy state: demo `k` of a
     /// generated file is this episode under the expert.

@@ -236,6 +236,8 @@ pub struct ProgressObserver {
     noise: String,
     /// Print each evaluation as a line.
     pub print_evals: bool,
+    /// Films evaluations (`--video-every`).
+    videos: Option<crate::video::EvalVideos>,
 }
 
 impl ProgressObserver {
@@ -260,7 +262,14 @@ impl ProgressObserver {
             recent: 0.0,
             noise: String::new(),
             print_evals: true,
+            videos: None,
         }
+    }
+
+    /// Films evaluations with `videos`.
+    pub fn with_videos(mut self, videos: crate::video::EvalVideos) -> Self {
+        self.videos = Some(videos);
+        self
     }
 
     /// Names `task` in the bar's prefix.
@@ -377,6 +386,25 @@ impl Observer for ProgressObserver {
         }
         self.last_eval = Some(row.clone());
         self.refresh();
+    }
+
+    fn eval_policy(&mut self, step: u64, policy: &dgn_core::Policy, seeds: &[u64]) {
+        let Some(videos) = self.videos.as_mut().filter(|v| v.due(step)) else { return };
+        match videos.record(step, policy, seeds) {
+            Ok((gif, episodes)) => {
+                let wins = episodes.iter().filter(|e| e.success).count();
+                self.line(format!(
+                    "video of step {step}: {} ({wins}/{} successes)",
+                    gif.display(),
+                    episodes.len()
+                ));
+            }
+            // A video is not worth a run: say so once and stop filming.
+            Err(e) => {
+                self.line(format!("warning: no more evaluation videos: {e}"));
+                self.videos = None;
+            }
+        }
     }
 
     fn checkpoint(&mut self, _step: u64, _dir: &Path) {}

@@ -97,9 +97,15 @@ impl Policy {
     }
 
     /// The newest policy of run directory `run_dir`: that of its latest checkpoint, or of the
-    /// finished run. Errors name the file.
+    /// finished run. `run_dir` may also be a policy directory itself (one holding
+    /// `policy.json`, such as a copy of a run's `policy/` kept aside). Errors name the file.
     pub fn load(run_dir: impl AsRef<Path>) -> Result<Policy, TrainError> {
-        let dir = run_dir.as_ref().join("policy");
+        let given = run_dir.as_ref();
+        let dir = if given.join("policy.json").is_file() {
+            given.to_path_buf()
+        } else {
+            given.join("policy")
+        };
         let meta_file = dir.join("policy.json");
         let err = |path: &Path, msg: String| TrainError::Io { path: path.to_path_buf(), msg };
         let text = fs::read_to_string(&meta_file).map_err(|e| {

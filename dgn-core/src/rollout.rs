@@ -17,6 +17,12 @@ use crate::trajectory::Trajectory;
 /// seed (as `seed = (step // log_per_step) · num_eval_episode + i`, `train_rl.py:494-496`).
 pub const EVAL_SEED_BASE: u64 = 1 << 40;
 
+/// The reset seeds of evaluation `round`'s `episodes` episodes, in order (before any retry of a
+/// failed reset).
+pub fn eval_seeds(round: u64, episodes: usize) -> Vec<u64> {
+    (0..episodes as u64).map(|i| EVAL_SEED_BASE + round * episodes as u64 + i).collect()
+}
+
 /// Makes environments: one for training, and one per evaluation worker. Any
 /// `Fn() -> Result<E, String> + Sync` closure is one.
 pub trait EnvFactory: Sync {
@@ -206,6 +212,8 @@ pub fn evaluate<F: EnvFactory>(
         envs.push(factory.make().map_err(TrainError::Env)?);
     }
     let mut results = vec![EpisodeResult::default(); n];
+    let seeds = eval_seeds(round, n);
+    let seeds = &seeds;
     std::thread::scope(|s| {
         let handles: Vec<_> = envs
             .iter_mut()
@@ -220,7 +228,7 @@ pub fn evaluate<F: EnvFactory>(
                         .map(|i| {
                             let k = round * n as u64 + i as u64;
                             let mut rng = stream_rng(run_seed, Stream::Eval, k);
-                            let seed = (EVAL_SEED_BASE + k, bound);
+                            let seed = (seeds[i], bound);
                             (i, run_episode(env, &policy, &plain, seed, horizon, &mut rng))
                         })
                         .collect::<Vec<_>>()

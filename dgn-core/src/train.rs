@@ -259,6 +259,12 @@ pub trait Observer {
     fn episode(&mut self, row: &EpisodeRow) {}
     /// An evaluation finished (its `eval.csv` row).
     fn eval(&mut self, row: &EvalRow) {}
+    /// Right after [`eval`](Self::eval): the policy that evaluation measured and its episodes'
+    /// reset seeds in order, for observers that look at the episodes (`dgn train
+    /// --video-every`). Replaying seed `seeds[i]` under `policy` on a fresh env repeats episode
+    /// `i`, except for IBRL, whose evaluation samples its soft choice where [`Policy`] takes
+    /// the greedy one.
+    fn eval_policy(&mut self, step: u64, policy: &Policy, seeds: &[u64]) {}
     /// DGN refitted its covariance model at env step `step`.
     fn refit(&mut self, step: u64, stats: &RefitStats) {}
     /// A checkpoint was written to `dir`.
@@ -646,6 +652,8 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         self.eval_csv.append(&eval_csv(&row), &mut self.tb)?;
         self.c.eval_rows += 1;
         observer.eval(&row);
+        let seeds = crate::rollout::eval_seeds(round, self.cfg.eval_episodes);
+        observer.eval_policy(self.c.step, &self.policy(), &seeds);
         self.evals.push(row);
         Ok(())
     }

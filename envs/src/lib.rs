@@ -15,6 +15,7 @@ pub mod robomimic;
 pub mod robot;
 pub mod sim;
 pub mod tasks;
+pub mod video;
 
 pub use env::{
     assets_dir, load_scene, EnvConfig, PhysicsOrder, ReplayStart, RobosuiteEnv, StepOutput, VecEnv,

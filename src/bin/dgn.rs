@@ -84,6 +84,10 @@ enum Command {
     /// Plot an eval.csv column (success rate) vs env steps, mean ± s.e. over seeds, one panel
     /// per task, from sweep directories (manifest.json) or run directories; writes FIG.csv too.
     Plot(PlotArgs),
+    /// Render a run's policy, or a demo file's demos, to an animated GIF (headless: EGL and
+    /// Mesa's software rasteriser, no display or GPU). Frames are captioned with the episode,
+    /// step and success; an episode's last frame has a green (success) or red border.
+    Video(Box<VideoArgs>),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -206,6 +210,13 @@ struct TrainArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Film evaluations: at the first one at or past every N env steps (and the last), its
+    /// first --video-episodes episodes side by side into <run>/videos/eval-step-<S>.gif.
+    #[arg(long, value_name = "N")]
+    video_every: Option<u64>,
+    /// Episodes per evaluation video (at most eval_episodes).
+    #[arg(long, default_value_t = 2, requires = "video_every")]
+    video_episodes: usize,
 }
 
 #[derive(clap::Args)]
@@ -406,11 +417,110 @@ fn train(a: TrainArgs) -> CliResult {
     };
     eprintln!("run directory {}", out.display());
     let mut obs = dgn_rs::train::ProgressObserver::new(!a.quiet).with_task(cfg.task);
+    if let Some(every) = a.video_every {
+        obs = obs.with_videos(dgn_rs::video::EvalVideos::new(&out, &cfg, every, a.video_episodes)?);
+    }
     // dgn-core leaves the allocator alone; this program opts in (see its docs).
     dgn_core::tune_allocator();
     let summary = dgn_rs::train::run(&cfg, &out, resume, &mut obs)?;
     drop(obs);
     print!("{}", dgn_rs::train::success_curve(&summary.evals));
+    Ok(())
+}
+
+#[derive(clap::Args)]
+struct VideoArgs {
+    /// A run directory (its newest policy: the latest checkpoint's, or the finished run's), or
+    /// a policy directory (a run's policy/ or a copy of it kept aside).
+    #[arg(required_unless_present = "demos", conflicts_with = "demos")]
+    run: Option<PathBuf>,
+    /// Render this demo file's demos instead (robomimic/robosuite HDF5), from their states.
+    #[arg(long, value_name = "FILE")]
+    demos: Option<PathBuf>,
+    /// The demos to render, comma-separated (default: the first --episodes).
+    #[arg(long, value_delimiter = ',', requires = "demos")]
+    demo: Vec<String>,
+    /// The task, if the demo file does not say.
+    #[arg(long, value_parser = parse_task, requires = "demos")]
+    task: Option<TaskKind>,
+    /// Policy episodes, or demos, to render.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
+    episodes: u64,
+    /// Reset seed of the first policy episode (episode i resets from SEED + i).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// A camera of the scene (frontview, agentview, birdview, sideview, robot0_robotview,
+    /// robot0_eye_in_hand) or `free`.
+    #[arg(long, default_value = "frontview")]
+    camera: String,
+    /// Pixels of each episode's frame, WIDTHxHEIGHT.
+    #[arg(long, default_value = "320x240", value_parser = parse_size)]
+    size: (usize, usize),
+    /// Show the episodes side by side, COLUMNS per row (no value: one row), instead of one
+    /// after another.
+    #[arg(long, value_name = "COLUMNS", num_args = 0..=1, default_missing_value = "0")]
+    grid: Option<usize>,
+    /// A frame every STRIDE env steps (the GIF still plays in real time).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
+    stride: u64,
+    /// Colours: groups (by role: arm, gripper, table, floor, and a sky) or plain (the
+    /// models' own collision colours).
+    #[arg(long, default_value = "groups", value_parser = parse_look)]
+    look: envs::sim::Look,
+    /// The GIF to write.
+    #[arg(short = 'o', long = "out")]
+    out: PathBuf,
+    /// Print what was written as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_size(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("size {s:?}: expected WIDTHxHEIGHT, e.g. 320x240, each 16 to 4096");
+    let (w, h) = s.split_once('x').ok_or_else(bad)?;
+    let (w, h): (usize, usize) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
+    if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+fn parse_look(s: &str) -> Result<envs::sim::Look, String> {
+    match s {
+        "groups" => Ok(envs::sim::Look::Groups),
+        "plain" => Ok(envs::sim::Look::Plain),
+        _ => Err(format!("unknown look {s:?}: expected groups or plain")),
+    }
+}
+
+fn video(a: VideoArgs) -> CliResult {
+    use dgn_rs::video::{video_of_demos, video_of_run, VideoOptions};
+    let opts = VideoOptions {
+        camera: envs::sim::Camera::parse(&a.camera),
+        width: a.size.0,
+        height: a.size.1,
+        stride: a.stride as usize,
+        layout: match a.grid {
+            Some(columns) => envs::video::Layout::Grid { columns },
+            None => envs::video::Layout::Sequence,
+        },
+        look: a.look,
+    };
+    let episodes = a.episodes as usize;
+    let summary = match (&a.run, &a.demos) {
+        (Some(run), None) => video_of_run(run, (episodes, a.seed), &opts, &a.out)?,
+        (None, Some(file)) => video_of_demos(file, a.task, (&a.demo, episodes), &opts, &a.out)?,
+        _ => unreachable!("clap requires exactly one of RUN and --demos"),
+    };
+    if a.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        for e in &summary.episodes {
+            let outcome = if e.success { "success" } else { "failure" };
+            println!("{}: {} steps, {outcome}, {} frames", e.name, e.length, e.frames);
+        }
+        println!("{} frames -> {}", summary.frames, summary.out);
+    }
     Ok(())
 }
 
@@ -482,6 +592,7 @@ fn main() -> ExitCode {
         Command::Train(args) => train(*args),
         Command::Sweep(args) => sweep(*args),
         Command::Plot(args) => plot(args),
+        Command::Video(args) => video(*args),
         Command::Bench {
             what: Bench::Learner { preset, iters, threads, default_malloc, learner, json },
         } => {

@@ -292,6 +292,15 @@ impl Data {
         self.mat9(self.raw().geom_xmat, i, self.model.ngeom())
     }
 
+    /// World position of camera `i`.
+    pub fn cam_xpos(&self, i: usize) -> [f64; 3] {
+        self.vec3(self.raw().cam_xpos, i, self.model.ncam())
+    }
+    /// World orientation of camera `i`, row-major 3×3: it looks along −z with +y up.
+    pub fn cam_xmat(&self, i: usize) -> [f64; 9] {
+        self.mat9(self.raw().cam_xmat, i, self.model.ncam())
+    }
+
     /// Site Jacobians (`mj_jacSite`): translational and rotational, each 3×nv row-major.
     pub fn jac_site(&mut self, site: usize, jacp: &mut [f64], jacr: &mut [f64]) -> SimResult<()> {
         let nv = self.model.nv();

@@ -48,6 +48,14 @@ pub enum SimError {
     #[error("MuJoCo fatal error in {call}: {message}")]
     Fatal { call: &'static str, message: String },
 
+    /// A camera name the model does not have.
+    #[error("model {model} has no camera named {name:?}; it has: {}", available.join(", "))]
+    UnknownCamera { model: String, name: String, available: Vec<String> },
+
+    /// Headless rendering is not available or failed (no EGL/GL library, a bad size).
+    #[error("rendering: {message}")]
+    Render { message: String },
+
     /// MuJoCo could not allocate `mjData` for a model.
     #[error("MuJoCo could not allocate mjData for model {model}")]
     Alloc { model: String },

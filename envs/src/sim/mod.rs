@@ -3,17 +3,20 @@
 //! `exit()`-on-error default is replaced before the first load (see [`handlers`]).
 
 mod data;
+pub mod egl;
 mod error;
 mod filter;
 mod fluid;
 pub mod handlers;
 mod model;
+mod render;
 pub mod xml;
 
 pub use data::{Contact, Data, Warning};
 pub use error::{SimError, SimResult};
 pub use handlers::take_warnings;
 pub use model::{Model, ModelEditor, ObjKind};
+pub use render::{Camera, Caption, Image, Look, Renderer};
 
 /// The MuJoCo version the safe layer runs on, after checking header and library agree.
 pub fn mujoco_version() -> SimResult<i32> {

@@ -19,6 +19,7 @@ pub enum ObjKind {
     Site,
     Actuator,
     Mesh,
+    Camera,
 }
 
 impl ObjKind {
@@ -31,6 +32,7 @@ impl ObjKind {
             ObjKind::Site => o::mjOBJ_SITE,
             ObjKind::Actuator => o::mjOBJ_ACTUATOR,
             ObjKind::Mesh => o::mjOBJ_MESH,
+            ObjKind::Camera => o::mjOBJ_CAMERA,
         }
     }
 
@@ -42,6 +44,7 @@ impl ObjKind {
             ObjKind::Site => "site",
             ObjKind::Actuator => "actuator",
             ObjKind::Mesh => "mesh",
+            ObjKind::Camera => "camera",
         }
     }
 }
@@ -183,6 +186,9 @@ impl Model {
     pub fn nsite(&self) -> usize {
         self.raw().nsite as usize
     }
+    pub fn ncam(&self) -> usize {
+        self.raw().ncam as usize
+    }
     pub fn nmesh(&self) -> usize {
         self.raw().nmesh as usize
     }
@@ -258,6 +264,10 @@ impl Model {
     /// Whether actuator `a` clamps its control to `actuator_ctrlrange`.
     pub fn actuator_ctrllimited(&self, a: usize) -> bool {
         self.arr(self.raw().actuator_ctrllimited, self.nu())[a] != 0
+    }
+    /// Vertical field of view of camera `c`, in degrees.
+    pub fn cam_fovy(&self, c: usize) -> f64 {
+        self.arr(self.raw().cam_fovy, self.ncam())[c]
     }
     /// Geom size parameters (meaning depends on the geom type).
     pub fn geom_size(&self, g: usize) -> [f64; 3] {
