@@ -27,6 +27,8 @@ pub struct VideoOptions {
     pub stride: usize,
     pub layout: Layout,
     pub look: Look,
+    /// Anti-aliasing samples per pixel (0: none; about 3x faster in Mesa's rasteriser).
+    pub multisamples: u32,
 }
 
 impl Default for VideoOptions {
@@ -38,6 +40,7 @@ impl Default for VideoOptions {
             stride: 1,
             layout: Layout::Sequence,
             look: Look::Groups,
+            multisamples: envs::sim::DEFAULT_SAMPLES as u32,
         }
     }
 }
@@ -47,7 +50,9 @@ impl VideoOptions {
         if self.stride == 0 {
             return Err("--stride 0: expected a frame every 1 or more env steps".into());
         }
-        Renderer::new(self.width, self.height, self.look).map_err(|e| e.to_string())
+        Renderer::new(self.width, self.height, self.look)
+            .and_then(|r| r.with_multisamples(self.multisamples))
+            .map_err(|e| e.to_string())
     }
 }
 

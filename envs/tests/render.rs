@@ -154,3 +154,20 @@ fn images_larger_than_the_models_offscreen_buffer_render() {
     let [r_, gg, b] = img.pixel(x * 800 / W, y * 600 / H);
     assert!(r_ > 2 * gg && r_ > 2 * b, "cube pixel {:?}", [r_, gg, b]);
 }
+
+#[test]
+fn multisampling_is_a_choice_with_a_bound() {
+    let mut env = lift();
+    let cam = Camera::parse("frontview");
+    let mut smooth = Renderer::new(W, H, Look::Groups).unwrap();
+    let mut sharp = Renderer::new(W, H, Look::Groups).unwrap().with_multisamples(0).unwrap();
+    let (a, b) = (
+        smooth.render(env.data_mut(), &cam, None).unwrap(),
+        sharp.render(env.data_mut(), &cam, None).unwrap(),
+    );
+    // Same picture, different edges: most pixels agree, some do not.
+    let differ = a.rgb.chunks_exact(3).zip(b.rgb.chunks_exact(3)).filter(|(p, q)| p != q).count();
+    assert!(differ > 0 && differ < W * H / 10, "{differ} pixels differ");
+    let e = Renderer::new(W, H, Look::Groups).unwrap().with_multisamples(17).unwrap_err();
+    assert!(e.to_string().contains("expected 0 to 16"), "{e}");
+}

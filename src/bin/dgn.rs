@@ -112,6 +112,23 @@ enum Bench {
         #[arg(long)]
         json: bool,
     },
+    /// Headless frame time (render and read-back of a captioned frame) against the env step,
+    /// and the GIF encoder's time per frame, over one random-action episode.
+    Render {
+        #[arg(long, value_parser = parse_task, default_value = "lift")]
+        task: TaskKind,
+        #[arg(long, default_value = "frontview")]
+        camera: String,
+        #[arg(long, default_value = "320x240", value_parser = parse_size)]
+        size: (usize, usize),
+        #[arg(long, default_value_t = 200)]
+        frames: usize,
+        /// Anti-aliasing samples per pixel (MuJoCo's default: 4).
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=16))]
+        msaa: u32,
+        #[arg(long)]
+        json: bool,
+    },
     /// The CPU's FP32 peak (a register FMA loop) and a 1024³ GEMM, for the learner's efficiency.
     Peak {
         /// Threads of the all-core figure (0 = all cores).
@@ -151,6 +168,35 @@ fn bench_peak(threads: usize, json: bool) -> CliResult {
         println!(
             "FP32 peak ({} FMA loop): {:.1} GFLOP/s on 1 thread, {:.1} on {} threads; 1024³ gemm on 1 thread {:.1} GFLOP/s",
             p.isa, p.fma_gflop_per_s_1, p.fma_gflop_per_s_all, p.threads, p.gemm_1024_gflop_per_s_1
+        );
+    }
+    Ok(())
+}
+
+fn bench_render(
+    task: TaskKind,
+    camera: &str,
+    size: (usize, usize),
+    frames: (usize, u32),
+    json: bool,
+) -> CliResult {
+    let b = dgn_rs::bench_render::bench_render(task, camera, size, frames, 0)?;
+    if json {
+        println!("{}", serde_json::to_string(&b)?);
+    } else {
+        println!(
+            "{} {} {}x{} ({} samples) on {}: {:.2} ms/frame vs {:.2} ms/env step ({:.2}x); GIF {:.2} ms/frame, {:.0} kB/frame",
+            b.task,
+            b.camera,
+            b.width,
+            b.height,
+            b.multisamples,
+            b.gl,
+            b.render_ms,
+            b.env_step_ms,
+            b.render_per_env_step,
+            b.gif_ms_per_frame,
+            b.gif_bytes_per_frame / 1e3
         );
     }
     Ok(())
@@ -467,6 +513,9 @@ struct VideoArgs {
     /// models' own collision colours).
     #[arg(long, default_value = "groups", value_parser = parse_look)]
     look: envs::sim::Look,
+    /// Anti-aliasing samples per pixel (0: none, ~3x faster to render).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=16))]
+    msaa: u32,
     /// The GIF to write.
     #[arg(short = 'o', long = "out")]
     out: PathBuf,
@@ -505,6 +554,7 @@ fn video(a: VideoArgs) -> CliResult {
             None => envs::video::Layout::Sequence,
         },
         look: a.look,
+        multisamples: a.msaa,
     };
     let episodes = a.episodes as usize;
     let summary = match (&a.run, &a.demos) {
@@ -602,6 +652,9 @@ fn main() -> ExitCode {
             bench_learner(preset, iters, threads, learner, json)
         }
         Command::Bench { what: Bench::Peak { threads, json } } => bench_peak(threads, json),
+        Command::Bench { what: Bench::Render { task, camera, size, frames, msaa, json } } => {
+            bench_render(task, &camera, size, (frames, msaa), json)
+        }
         Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {
             bench_env(task, steps, reps, !skip_parked_contacts, json)
         }

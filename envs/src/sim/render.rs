@@ -193,6 +193,8 @@ pub struct Renderer {
     width: usize,
     height: usize,
     look: Look,
+    /// Multisamples per pixel of the offscreen buffer (anti-aliasing).
+    samples: i32,
     scene: Box<sys::mjvScene>,
     context: Box<sys::mjrContext>,
     option: sys::mjvOption,
@@ -202,6 +204,10 @@ pub struct Renderer {
     depth: Vec<f32>,
     gl: GlContext,
 }
+
+/// MuJoCo's default `offsamples`. Mesa's software rasteriser pays for it: a 320x240 Lift
+/// frame takes ~3x as long as without (`dgn bench render --msaa`).
+pub const DEFAULT_SAMPLES: i32 = 4;
 
 /// Geoms in the abstract scene: the tasks have at most ~100, plus decor.
 const MAX_GEOM: i32 = 2000;
@@ -233,6 +239,7 @@ impl Renderer {
             width,
             height,
             look,
+            samples: DEFAULT_SAMPLES,
             scene,
             context,
             option,
@@ -241,6 +248,19 @@ impl Renderer {
             depth: vec![0.0; width * height],
             gl,
         })
+    }
+
+    /// Anti-aliasing: `samples` per pixel (0 or 1: none; at most 16).
+    pub fn with_multisamples(mut self, samples: u32) -> SimResult<Renderer> {
+        if samples > 16 {
+            return Err(SimError::Render {
+                message: format!("{samples} multisamples: expected 0 to 16"),
+            });
+        }
+        self.gl.make_current().map_err(|message| SimError::Render { message })?;
+        self.free();
+        self.samples = samples as i32;
+        Ok(self)
     }
 
     pub fn width(&self) -> usize {
@@ -267,7 +287,7 @@ impl Renderer {
         // by default): build the context from a copy that asks for this renderer's size.
         let font = if self.height >= 400 { 150 } else { 100 };
         let (w, h) = (self.width as i32, self.height as i32);
-        let (scene, context) = (&mut *self.scene, &mut *self.context);
+        let (scene, context, samples) = (&mut *self.scene, &mut *self.context, self.samples);
         let built = handlers::guard(|| unsafe {
             // SAFETY: deep copy of a live model, freed below; mjv/mjr calls on our own structs
             // with our GL context current.
@@ -277,6 +297,7 @@ impl Renderer {
             }
             (*copy).vis.global.offwidth = w.max((*copy).vis.global.offwidth);
             (*copy).vis.global.offheight = h.max((*copy).vis.global.offheight);
+            (*copy).vis.quality.offsamples = samples;
             sys::mjv_makeScene(copy, scene, MAX_GEOM);
             sys::mjr_makeContext(copy, context, font);
             sys::mj_deleteModel(copy);
