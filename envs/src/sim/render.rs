@@ -87,9 +87,7 @@ impl Look {
                     Look::Groups if name == "floor" => Paint::Colour(FLOOR),
                     // A file's full model (a demo's model_file) keeps an object's visual twin,
                     // whose texture is not shipped: it would hide the coloured collision geom.
-                    Look::Groups if name.strip_suffix("_vis").is_some_and(|twin| named(twin)) => {
-                        Paint::Hidden
-                    }
+                    Look::Groups if name.strip_suffix("_vis").is_some_and(&named) => Paint::Hidden,
                     Look::Groups => Paint::Own,
                 }
             })
