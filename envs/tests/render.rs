@@ -171,3 +171,26 @@ fn multisampling_is_a_choice_with_a_bound() {
     let e = Renderer::new(W, H, Look::Groups).unwrap().with_multisamples(17).unwrap_err();
     assert!(e.to_string().contains("expected 0 to 16"), "{e}");
 }
+
+#[test]
+fn a_demo_files_full_model_shows_the_coloured_cube_not_its_untextured_visual_twin() {
+    // dgn-rs writes robosuite's full model as each demo's model_file; its `cube_g0_vis` lost its
+    // texture here and is white, and it encloses the red collision cube.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/fixtures/robomimic/dgn_written_lift.hdf5");
+    let f = envs::robomimic::DemoFile::open(&path).unwrap();
+    let demo = &f.demos().unwrap()[0];
+    let states = f.array(&format!("data/{demo}/states")).unwrap();
+    let xml = f.attr_string(&format!("data/{demo}"), "model_file").unwrap();
+    let mut env = RobosuiteEnv::new(EnvConfig::new(TaskKind::Lift)).unwrap();
+    env.reset_to(states.row(0), Some((&xml, "model_file"))).unwrap();
+    assert!(env.model().geom_id("cube_g0_vis").is_ok());
+    let cam_id = env.model().id(ObjKind::Camera, "frontview").unwrap();
+    let cam = Camera::parse("frontview");
+    let groups = Renderer::new(W, H, Look::Groups).unwrap().render(env.data_mut(), &cam, None);
+    let plain = Renderer::new(W, H, Look::Plain).unwrap().render(env.data_mut(), &cam, None);
+    let [r, g, b] = geom_pixel(&env, &groups.unwrap(), cam_id, "cube_g0");
+    assert!(r > 40 && r > 2 * g && r > 2 * b, "groups cube pixel {:?}", [r, g, b]);
+    let [r, g, b] = geom_pixel(&env, &plain.unwrap(), cam_id, "cube_g0");
+    assert!(g > 80 && b > 80, "plain cube pixel {:?}: the visual twin should cover it", [r, g, b]);
+}
