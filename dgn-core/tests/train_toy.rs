@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use dgn_core::advanced::replay::EpisodeReplay;
 use dgn_core::advanced::tensorboard::{read_events, Event, SESSION_START};
 use dgn_core::report::{
-    Summary, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
+    EvalRow, Summary, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
 };
 use dgn_core::{
     Env, EnvError, EnvFactory, Observer, Policy, Silent, Step, TrainConfig, TrainError, Trajectory,
@@ -1059,4 +1059,62 @@ fn a_run_from_before_env_failure_counts_resumes() {
     for d in [full, old] {
         std::fs::remove_dir_all(d).unwrap();
     }
+}
+
+/// Replays each evaluation's episodes from what [`Observer::eval_policy`] hands over.
+#[derive(Default)]
+struct Replayer {
+    /// Per evaluation: the row, and (successes, summed length, summed return) replayed.
+    seen: Vec<(EvalRow, (usize, usize, f64))>,
+    last_row: Option<EvalRow>,
+}
+
+impl Observer for Replayer {
+    fn eval(&mut self, row: &EvalRow) {
+        self.last_row = Some(row.clone());
+    }
+    fn eval_policy(&mut self, step: u64, policy: &Policy, seeds: &[u64]) {
+        let row = self.last_row.take().expect("eval before eval_policy");
+        assert_eq!((row.step, seeds.len()), (step, row.episodes));
+        let mut env = Reach::new();
+        let (mut wins, mut length, mut ret) = (0, 0, 0.0);
+        for &seed in seeds {
+            let mut obs = env.reset(seed).unwrap();
+            for _ in 0..30 {
+                let s = env.step(&policy.act(&obs)).unwrap();
+                length += 1;
+                ret += s.reward as f64;
+                obs = s.obs;
+                if s.terminated || s.truncated {
+                    wins += s.success as usize;
+                    break;
+                }
+            }
+        }
+        self.seen.push((row, (wins, length, ret)));
+    }
+}
+
+/// The policy and seeds an observer receives replay each evaluation exactly: its success rate,
+/// mean length and mean return. RFT, whose BC-pretrained actor already reaches some goals, so
+/// that episodes end at different lengths; its evaluation acts with the deterministic `μ(s)`, as
+/// `Policy` does.
+#[test]
+fn eval_policy_hands_over_what_replays_each_evaluation() {
+    let dir = out_dir("eval-policy");
+    let mut obs = Replayer::default();
+    train(&config("rft", 400), &factory, &demos(8), &dir, false, &mut obs).unwrap();
+    assert_eq!(obs.seen.len(), 5);
+    let mut lengths = std::collections::BTreeSet::new();
+    for (row, (wins, length, ret)) in &obs.seen {
+        let n = row.episodes as f64;
+        assert_eq!(*wins as f64 / n, row.success_rate, "step {}", row.step);
+        assert_eq!(*length as f64 / n, row.mean_length, "step {}", row.step);
+        assert_eq!(ret / n, row.mean_return, "step {}", row.step);
+        lengths.insert(*length);
+    }
+    // Not a trivial match: the evaluations differ from one another.
+    assert!(lengths.len() > 1, "{lengths:?}");
+    assert!(obs.seen.iter().any(|(_, (wins, _, _))| *wins > 0), "no evaluation succeeded");
+    std::fs::remove_dir_all(dir).unwrap();
 }
