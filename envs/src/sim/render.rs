@@ -7,6 +7,17 @@
 //! meshes and the objects as their collision boxes, cylinders and meshes. [`Look::Groups`]
 //! recolours them by role (arm, gripper, table, floor) so a frame reads at a glance; the object
 //! colours are the models' own.
+//!
+//! ```
+//! use envs::sim::{Camera, Look, Renderer};
+//! use envs::{EnvConfig, RobosuiteEnv, TaskKind};
+//!
+//! let mut env = RobosuiteEnv::new(EnvConfig::new(TaskKind::Lift))?;
+//! let mut renderer = Renderer::new(160, 120, Look::Groups)?;
+//! let frame = renderer.render(env.data_mut(), &Camera::parse("agentview"), None)?;
+//! assert_eq!(frame.rgb.len(), 160 * 120 * 3);
+//! # Ok::<(), envs::sim::SimError>(())
+//! ```
 
 use std::sync::Arc;
 
