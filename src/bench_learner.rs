@@ -3,6 +3,11 @@
 //! 2-of-5 min, the summed ensemble loss, Adam, Polyak), actor steps (through the frozen critic,
 //! Adam, Polyak), and one DGN refit (deltas over the demos + 2 AdamW epochs). Batches are random;
 //! `tools/bench_torch_learner.py` times the same computation in PyTorch.
+//!
+//! On a GPU (`--device cuda[:N]`) the learner runs as in a run on that device: burn's learner
+//! on the GPU, batches copied from host memory per update, the actor's batch-1 forward and DGN
+//! on the host copy. Every timed update reads its loss back, which waits for the GPU, so the
+//! rates are of finished work.
 
 use std::time::Instant;
 
@@ -10,12 +15,16 @@ use dgn_core::advanced::dgn::DataGuidedNoise;
 use dgn_core::advanced::replay::Batch;
 use dgn_core::advanced::rng::{stream_rng, with_burn_rng, Stream};
 use dgn_core::advanced::td3::Td3Agent;
-use dgn_core::{DgnConfig, Learner, Preset, Td3Config, Trajectory};
+use dgn_core::{Compute, DgnConfig, Learner, Preset, Td3Config, Trajectory};
 use rand::RngExt;
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct LearnerBench {
     pub framework: String,
+    /// `cpu` or `cuda:N`: where the learner ran.
+    pub device: String,
+    /// The GPU's name (`cuDeviceGetName`), on a GPU.
+    pub gpu: Option<String>,
     pub preset: String,
     /// `fused` or `burn` (`td3.learner`).
     pub learner: String,
@@ -62,20 +71,33 @@ pub fn critic_update_flop(b: usize, i: usize, h: usize, layers: usize, m: usize,
     2.0 * b * (m * p + m * (2.0 * p - (i * h) as f64) + k * p)
 }
 
-/// Times `iters` of each update after `warmup` untimed ones.
-pub fn bench_learner(
-    preset: Preset,
-    learner: Learner,
-    iters: usize,
-    warmup: usize,
-    threads: usize,
-) -> LearnerBench {
+/// What to time: the nets, the learner and where it runs.
+#[derive(Debug, Clone, Copy)]
+pub struct BenchSpec {
+    pub preset: Preset,
+    /// On a GPU the fused learner (CPU code) gives way to burn's, as in a run.
+    pub learner: Learner,
+    pub device: Compute,
+    pub iters: usize,
+    pub warmup: usize,
+    /// Recorded only (the caller sizes the thread pool).
+    pub threads: usize,
+}
+
+/// Times `iters` of each update after `warmup` untimed ones. `Err`: the device cannot be used
+/// (the message names the missing feature or library).
+pub fn bench_learner(spec: BenchSpec) -> Result<LearnerBench, String> {
     use dgn_core::advanced::burn::module::Module;
+    let BenchSpec { preset, iters, warmup, threads, .. } = spec;
+    let (gpu_device, gpu) = spec.device.probe().map_err(|e| e.to_string())?;
+    let learner = if spec.device.is_gpu() { Learner::Burn } else { spec.learner };
     let (obs, act) = (57, 7);
     let nets = dgn_core::advanced::nets::NetsConfig::preset(preset, obs, act);
-    let device = dgn_core::advanced::burn::tensor::Device::flex().autodiff();
+    let device = dgn_core::advanced::host_device().autodiff();
     let cfg = Td3Config { learner, ..Td3Config::default() };
-    let mut agent = with_burn_rng(&device, 0, || Td3Agent::new(cfg.clone(), &nets, &device));
+    // Built on the host and moved, as `dgn_core::train` does.
+    let agent = with_burn_rng(&device, 0, || Td3Agent::new(cfg.clone(), &nets, &device));
+    let mut agent = agent.moved(&nets, &gpu_device)?;
     let batches: Vec<Batch> = (0..4).map(|k| random_batch(cfg.batch_size, obs, act, k)).collect();
     let mut rng = stream_rng(0, Stream::Update, 99);
     for i in 0..warmup {
@@ -131,8 +153,11 @@ pub fn bench_learner(
             c.members,
             cfg.target_subset,
         );
-    LearnerBench {
-        framework: "burn 0.22.1 (flex)".into(),
+    let backend = if spec.device.is_gpu() { "cuda" } else { "flex" };
+    Ok(LearnerBench {
+        framework: format!("burn 0.22.1 ({backend})"),
+        device: spec.device.name(),
+        gpu: gpu.map(|g| g.name),
         preset: format!("{preset:?}").to_lowercase(),
         learner: format!("{learner:?}").to_lowercase(),
         critic_update_gflop: gflop,
@@ -147,5 +172,5 @@ pub fn bench_learner(
         refit_ms,
         refit_pairs: dgn.pairs(),
         act_us,
-    }
+    })
 }

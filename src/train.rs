@@ -211,6 +211,8 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<Summary, String> {
     let task = cfg.task;
+    // Before the demos load: a device that cannot run fails at once, naming what is missing.
+    cfg.device.device().map_err(|e| e.to_string())?;
     dgn_core::set_threads(cfg.threads);
     let demos = demos_for(cfg, true)?;
     let horizon = cfg.horizon;
@@ -411,6 +413,10 @@ impl Observer for ProgressObserver {
 
     fn env_error(&mut self, during: &str, error: &dgn_core::EnvError) {
         self.line(format!("warning: {during}: {error} (counted in train.csv)"));
+    }
+
+    fn note(&mut self, msg: &str) {
+        self.line(format!("note: {msg}"));
     }
 }
 

@@ -119,7 +119,20 @@ impl Agent {
         }
     }
 
-    /// The evaluation policy under `exploration` (IBRL evaluates with its choice).
+    /// This agent with its learner on `device`, before any update (see [`Td3Agent::moved`]);
+    /// RFT's reference policy stays on the host with the rollouts.
+    pub fn moved(self, nets: &NetsConfig, device: &Device) -> Result<Agent, String> {
+        Ok(match self {
+            Agent::Td3(a) => Agent::Td3(a.moved(nets, device)?),
+            Agent::Rft(mut r) => {
+                r.td3 = r.td3.moved(nets, device)?;
+                Agent::Rft(r)
+            }
+            Agent::Iql(q) => Agent::Iql(q.moved(nets.actor.hidden, device)?),
+        })
+    }
+
+    /// The evaluation policy under `exploration` (IBRL evaluates with its choice), on the host.
     pub fn eval_policy(&self, exploration: &Exploration) -> EvalPolicy {
         match (self, exploration) {
             (Agent::Iql(q), _) => EvalPolicy::GaussianMean(q.policy()),
@@ -128,7 +141,7 @@ impl Agent {
                 EvalPolicy::Ibrl {
                     actor: td3.actor_eval().clone(),
                     choice: choice.clone(),
-                    critic_target: td3.critic_target(),
+                    critic_target: td3.critic_target_host(),
                     subset: td3.cfg.target_subset,
                 }
             }
@@ -170,10 +183,10 @@ impl Agent {
                 Ok(())
             }
             Agent::Rft(r) => {
-                let plain = device.clone().inner();
+                // The reference acts on demo batches beside the rollouts, on the host.
                 let template = RftNets {
                     td3: Td3Nets::template(nets, device),
-                    reference: nets.actor.init(&plain),
+                    reference: nets.actor.init(&crate::device::host_device()),
                 };
                 let n = template.try_load_record(record()?).map_err(shape)?;
                 r.td3 = Td3Agent::restore(r.td3.cfg.clone(), n.td3, dir, device)?;

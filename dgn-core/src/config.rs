@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::bc::BcConfig;
+use crate::device::Compute;
 use crate::dgn::DgnConfig;
 use crate::ibrl::IbrlConfig;
 use crate::iql::IqlConfig;
@@ -147,6 +148,11 @@ pub struct TrainConfig {
     /// IQL (`[iql]`).
     #[serde(default)]
     pub iql: IqlConfig,
+    /// Where the learner trains (`cpu`, `cuda:N`): a property of this start of the run, not of
+    /// the run, so it is never read from or written to TOML. A run resumes on any device; on a
+    /// GPU the fused learners (CPU code) are replaced by burn's (see [`crate::train`]).
+    #[serde(skip)]
+    pub device: Compute,
 }
 
 /// DGN on robosuite Lift with the official values (`configs/lift_dgn.toml`).
@@ -176,6 +182,7 @@ impl Default for TrainConfig {
             ibrl: IbrlConfig::default(),
             rft: RftConfig::default(),
             iql: IqlConfig::default(),
+            device: Compute::Cpu,
         }
     }
 }
@@ -315,6 +322,8 @@ impl TrainConfig {
         actor_dropout: f64,
         /// Sets `cov_hidden`.
         cov_hidden: usize,
+        /// Sets `device`, where the learner trains.
+        device: Compute,
     }
 
     setters! {
@@ -535,6 +544,18 @@ mod tests {
         let c = TrainConfig::rlpd().steps(7).seed(9).horizon(30).num_demos(3).preset(Preset::Cpu);
         assert_eq!((c.algo, c.steps, c.seed, c.horizon, c.demos.num), (Algo::Rlpd, 7, 9, 30, 3));
         assert_eq!(c.preset, Preset::Cpu);
+    }
+
+    /// The device is chosen per start of a run: never written, and refused as a key.
+    #[test]
+    fn the_device_is_no_key_of_a_config() {
+        let c = TrainConfig::from_toml(MINIMAL).unwrap();
+        assert_eq!(c.device, Compute::Cpu);
+        let gpu = c.clone().device(Compute::Cuda(1));
+        assert!(!gpu.to_toml().contains("device"), "{}", gpu.to_toml());
+        assert_eq!(TrainConfig::from_toml(&gpu.to_toml()).unwrap(), c);
+        let e = TrainConfig::from_toml(&format!("{MINIMAL}\ndevice = \"cuda\"")).unwrap_err();
+        assert!(e.contains("device"), "{e}");
     }
 
     #[test]

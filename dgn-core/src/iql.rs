@@ -35,7 +35,7 @@ use crate::fused::{FusedCritic, Params};
 use crate::nets::{CriticEnsemble, CriticEnsembleConfig, GaussianActor, GaussianActorConfig};
 use crate::replay::Batch;
 use crate::rng::fill_normal;
-use crate::td3::{choose_subset, reload_optimizer, AdamFiles, Learner, ACTION_LIMIT};
+use crate::td3::{choose_subset, reload_optimizer, to_host, AdamFiles, Learner, ACTION_LIMIT};
 use crate::tensors::{concat_rows, host, matrix, min_rows, scalar};
 
 /// Every IQL hyper-parameter, with the official values (`QAgentConfig`,
@@ -361,10 +361,12 @@ pub struct IqlAgent {
     v: Ensemble,
     actor: GaussianActor,
     actor_opt: ModuleOptimizer,
-    /// Plain-device copy of the actor for rollouts, refreshed after every actor step.
+    /// Host copy of the actor for rollouts, refreshed after every actor step (as TD3's).
     actor_eval: GaussianActor,
     device: Device,
     plain: Device,
+    /// [`crate::device::host_device`], where `actor_eval` lives.
+    host: Device,
     obs_dim: usize,
     action_dim: usize,
 }
@@ -405,21 +407,71 @@ impl IqlAgent {
     ) -> Self {
         let (obs_dim, action_dim) = actor.dims();
         let adam = AdamConfig::new().with_epsilon(cfg.adam_eps as f32);
+        let (plain, host) = (device.clone().inner(), crate::device::host_device());
         Self {
-            actor_eval: actor.valid(),
+            actor_eval: to_host(actor.valid(), &plain, &host),
             q,
             v,
             actor,
             actor_opt: adam.init(),
             cfg,
             device: device.clone(),
-            plain: device.clone().inner(),
+            plain,
+            host,
             obs_dim,
             action_dim,
         }
     }
 
-    /// The online actor on the plain device, for evaluation threads.
+    /// This agent with its learner on `device`, before any update (see
+    /// [`crate::td3::Td3Agent::moved`]): `hidden` is the nets' width, as [`new`](Self::new)
+    /// took it. The fused learner stays on the CPU: moving it off is an error naming
+    /// `iql.learner`.
+    pub fn moved(self, hidden: usize, device: &Device) -> Result<Self, String> {
+        let device = if device.is_autodiff() { device.clone() } else { device.clone().autodiff() };
+        if device == self.device {
+            return Ok(self);
+        }
+        if device.clone().inner() != self.host && self.cfg.learner == Learner::Fused {
+            return Err("iql.learner = \"fused\" runs on the CPU only; set iql.learner = \
+                        \"burn\" to train on a GPU"
+                .into());
+        }
+        let (obs_dim, action_dim) = (self.obs_dim, self.action_dim);
+        let record = self.nets().into_record();
+        let n = Self::template(&self.cfg, (obs_dim, action_dim, hidden), &device)
+            .try_load_record(record)
+            .map_err(|e| format!("moving the IQL nets to the learner's device: {e}"))?;
+        let (learner, eps) = (self.cfg.learner, self.cfg.adam_eps);
+        let (mut q, mut v) = (Ensemble::new(n.q, learner, eps), Ensemble::new(n.v, learner, eps));
+        for (e, target) in [(&mut q, n.q_target), (&mut v, n.v_target)] {
+            match e {
+                Ensemble::Burn { target: t, .. } => *t = target,
+                Ensemble::Fused(f) => f.set_target(&target)?,
+            }
+        }
+        Ok(Self::from_parts(self.cfg, q, v, n.actor, &device))
+    }
+
+    /// The nets' structure, online nets on the autodiff `device` and targets on its plain
+    /// inner device, to load a record into.
+    fn template(
+        cfg: &IqlConfig,
+        (obs, act, hidden): (usize, usize, usize),
+        device: &Device,
+    ) -> IqlNets {
+        let plain = device.clone().inner();
+        let c = IqlNetConfigs::new(cfg, obs, act, hidden).zeroed();
+        IqlNets {
+            q: c.q.init(device),
+            q_target: c.q.init(&plain),
+            v: c.v.init(device),
+            v_target: c.v.init(&plain),
+            actor: c.actor.init(device),
+        }
+    }
+
+    /// The online actor on the host, for evaluation threads.
     pub fn policy(&self) -> GaussianActor {
         self.actor_eval.clone()
     }
@@ -447,7 +499,7 @@ impl IqlAgent {
     /// Actions for one or more rows of states: sampled with `rng`, the mean without
     /// ([`gaussian_act`]).
     pub fn act<R: Rng>(&self, obs: &[f32], rng: Option<&mut R>) -> Vec<f32> {
-        gaussian_act(&self.actor_eval, obs, &self.plain, rng)
+        gaussian_act(&self.actor_eval, obs, &self.host, rng)
     }
 
     /// One IQL update on `b`: V, actor, Q, then both Polyak steps (module doc). Draws `K₁` then
@@ -519,7 +571,7 @@ impl IqlAgent {
         let grads = GradientsParams::from_grads(loss.backward(), &self.actor);
         let actor = std::mem::replace(&mut self.actor, self.actor_eval.clone());
         self.actor = self.actor_opt.step(self.cfg.lr, actor, grads);
-        self.actor_eval = self.actor.valid();
+        self.actor_eval = to_host(self.actor.valid(), &self.plain, &self.host);
         (loss_value, adv_mean, weight_mean)
     }
 
@@ -598,15 +650,7 @@ impl IqlAgent {
         device: &Device,
     ) -> Result<Self, String> {
         let device = if device.is_autodiff() { device.clone() } else { device.clone().autodiff() };
-        let plain = device.clone().inner();
-        let c = IqlNetConfigs::new(&cfg, obs_dim, action_dim, hidden).zeroed();
-        let template = IqlNets {
-            q: c.q.init(&device),
-            q_target: c.q.init(&plain),
-            v: c.v.init(&device),
-            v_target: c.v.init(&plain),
-            actor: c.actor.init(&device),
-        };
+        let template = Self::template(&cfg, (obs_dim, action_dim, hidden), &device);
         let record = ModuleRecord::load(dir.join(NETS_FILE)).map_err(record_err(NETS_FILE))?;
         let n = template.try_load_record(record).map_err(record_err(NETS_FILE))?;
         let learner = (cfg.learner, cfg.adam_eps);

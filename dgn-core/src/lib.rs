@@ -145,6 +145,7 @@ mod agent;
 mod bc;
 mod checkpoint;
 mod config;
+mod device;
 mod dgn;
 mod env;
 mod exploration;
@@ -167,6 +168,7 @@ mod trajectory;
 
 pub use bc::{BcConfig, BcSelect};
 pub use config::{Algo, DemoConfig, DemoCut, TrainConfig};
+pub use device::{Compute, DeviceError, GpuInfo};
 pub use dgn::DgnConfig;
 pub use env::{Env, EnvError, EnvErrorKind, Step};
 pub use ibrl::IbrlConfig;
@@ -203,6 +205,7 @@ pub mod advanced {
     pub use burn;
 
     pub use crate::config::set_toml_key;
+    pub use crate::device::host_device;
     pub use crate::polyak::soft_update;
     pub use crate::tensors::host;
     pub use crate::train::train_with_extra_keys;

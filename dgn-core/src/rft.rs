@@ -16,7 +16,6 @@
 //! [`RftReference::Init`], the default. [`RftReference::Pretrained`] is what upstream's pixel
 //! RFT does.
 
-use burn::tensor::Device;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -76,7 +75,7 @@ pub fn dynamic_ratio(q_ref: &[f32], q_cur: &[f32]) -> f64 {
 pub struct Rft {
     pub td3: Td3Agent,
     pub cfg: RftConfig,
-    /// `μ_ref` on the plain device.
+    /// `μ_ref` on the host ([`crate::device::host_device`]).
     pub reference: Actor,
 }
 
@@ -92,12 +91,12 @@ impl Rft {
     /// [`RftReference::Init`] (call [`set_reference_to_actor`](Self::set_reference_to_actor)
     /// after pretraining for `Pretrained`).
     pub fn new(td3: Td3Agent, cfg: RftConfig) -> Self {
-        let reference = td3.actor_online();
+        let reference = td3.actor_eval().clone();
         Self { td3, cfg, reference }
     }
 
     pub fn set_reference_to_actor(&mut self) {
-        self.reference = self.td3.actor_online();
+        self.reference = self.td3.actor_eval().clone();
     }
 
     /// One pretraining step on a demo batch; the target actor stays at its initial copy.
@@ -112,9 +111,9 @@ impl Rft {
             return 1.0;
         }
         let n = bc.size;
-        let plain = Device::flex();
         let (od, _) = self.reference.dims();
-        let a_ref = host(self.reference.forward(matrix(&bc.obs, n, od, &plain)));
+        let a_ref =
+            host(self.reference.forward(matrix(&bc.obs, n, od, &crate::device::host_device())));
         let a_cur = self.td3.act_mean(&bc.obs, n);
         let (m, k) = (self.td3.critic.members(), self.td3.cfg.target_subset);
         let p1 = choose_subset(rng, m, k);
@@ -155,6 +154,7 @@ mod tests {
     use crate::rng::{stream_rng, with_burn_rng, Stream};
     use crate::td3::{Learner, Td3Config};
     use crate::trajectory::Trajectory;
+    use burn::tensor::Device;
     use rand::RngExt;
 
     fn rft(learner: Learner) -> Rft {

@@ -250,11 +250,13 @@ pub struct Td3Agent {
     pub critic: Critic,
     /// How targets bootstrap.
     pub bootstrap: Bootstrap,
-    /// Plain-device copy of the online actor for rollouts and DGN's deltas, refreshed after
-    /// every actor step.
+    /// Host copy of the online actor for rollouts and DGN's deltas, refreshed after every actor
+    /// step: on a GPU learner, a batch-1 forward on the CPU costs less than a device round trip.
     actor_eval: Actor,
     device: Device,
     plain: Device,
+    /// [`crate::device::host_device`], where `actor_eval` lives.
+    host: Device,
     obs_dim: usize,
     action_dim: usize,
 }
@@ -281,6 +283,7 @@ impl Td3Agent {
         let hyper = AdamHyper::with_epsilon(cfg.adam_eps as f32);
         let (obs_dim, action_dim) = actor.dims();
         let plain = device.clone().inner();
+        let host = crate::device::host_device();
         let fused = cfg.learner == Learner::Fused;
         let critic = if fused {
             let f = FusedCritic::from_modules(&critic, &critic, hyper)
@@ -289,7 +292,7 @@ impl Td3Agent {
         } else {
             Critic::Burn { target: critic.valid(), online: critic, opt: adam.init() }
         };
-        let actor_eval = actor.valid();
+        let actor_eval = to_host(actor.valid(), &plain, &host);
         // An actor the fused learner does not cover stays on burn.
         let actor = match fused.then(|| FusedActor::from_modules(&actor, &actor, hyper)) {
             Some(Ok(f)) => Policy::Fused(Box::new(f)),
@@ -303,9 +306,51 @@ impl Td3Agent {
             cfg,
             device: device.clone(),
             plain,
+            host,
             obs_dim,
             action_dim,
         }
+    }
+
+    /// This agent with its learner on `device` (autodiff or not), before any update: the nets
+    /// travel as a device-independent record (as a checkpoint would), the optimisers start
+    /// afresh. A fresh agent is built on the host, where the run's seeded RNG initialises it,
+    /// and then moved, so a run starts from the same nets on every device. The fused learner
+    /// is CPU code: moving it off the CPU is an error that names `td3.learner`.
+    pub fn moved(self, nets: &NetsConfig, device: &Device) -> Result<Self, String> {
+        let device = if device.is_autodiff() { device.clone() } else { device.clone().autodiff() };
+        if device == self.device {
+            return Ok(self);
+        }
+        let on_cpu = device.clone().inner() == self.host;
+        if !on_cpu && (self.cfg.learner == Learner::Fused) {
+            return Err(
+                "td3.learner = \"fused\" runs on the CPU only; set td3.learner = \"burn\" to \
+                 train on a GPU"
+                    .into(),
+            );
+        }
+        self.rebuilt_on(nets, &device)
+    }
+
+    /// [`moved`](Self::moved)'s copy: the nets through a record onto templates on the autodiff
+    /// `device`, fresh optimisers. (On one device too, for the tests.)
+    fn rebuilt_on(self, nets: &NetsConfig, device: &Device) -> Result<Self, String> {
+        let record = self.nets().into_record();
+        let n = Td3Nets::template(nets, device)
+            .try_load_record(record)
+            .map_err(|e| format!("moving the TD3 nets to the learner's device: {e}"))?;
+        let mut moved = Self::from_parts(self.cfg, n.actor, n.critic, device);
+        match &mut moved.actor {
+            Policy::Burn { target, .. } => *target = n.actor_target,
+            Policy::Fused(f) => f.set_target(&n.actor_target)?,
+        }
+        match &mut moved.critic {
+            Critic::Burn { target, .. } => *target = n.critic_target,
+            Critic::Fused(f) => f.set_target(&n.critic_target)?,
+        }
+        moved.bootstrap = self.bootstrap;
+        Ok(moved)
     }
 
     /// The autodiff device of the online nets.
@@ -321,12 +366,12 @@ impl Td3Agent {
 
     /// `μ(s)` of a batch of host states.
     pub fn act_mean(&self, obs: &[f32], rows: usize) -> Vec<f32> {
-        host(self.actor_eval.forward(matrix(obs, rows, self.obs_dim, &self.plain)))
+        host(self.actor_eval.forward(matrix(obs, rows, self.obs_dim, &self.host)))
     }
 
-    /// Rebuilds the plain actor copy from the online actor (after a step or a checkpoint load).
+    /// Rebuilds the host actor copy from the online actor (after a step or a checkpoint load).
     pub fn refresh_eval(&mut self) {
-        self.actor_eval = self.actor_online();
+        self.actor_eval = to_host(self.actor_online(), &self.plain, &self.host);
     }
 
     /// The online actor as a module on the plain device (a copy on the fused learner).
@@ -361,6 +406,11 @@ impl Td3Agent {
         }
     }
 
+    /// [`critic_target`](Self::critic_target) on the host, for IBRL's evaluation threads.
+    pub fn critic_target_host(&self) -> CriticEnsemble {
+        to_host(self.critic_target(), &self.plain, &self.host)
+    }
+
     /// Clipped Gaussian noise for `rows × action_dim` actions.
     fn smoothing_noise(&self, rng: &mut impl Rng, rows: usize) -> Vec<f32> {
         let mut z = vec![0f32; rows * self.action_dim];
@@ -386,7 +436,8 @@ impl Td3Agent {
         let a_next = match self.bootstrap.clone() {
             Bootstrap::Rl => a_rl,
             Bootstrap::Ibrl(choice) => {
-                let a_bc = choice.bc_actions(&b.next_obs, n, &self.plain);
+                // IBRL's frozen BC policy lives on the host, with its rollouts.
+                let a_bc = choice.bc_actions(&b.next_obs, n, &self.host);
                 let pair = choose_subset(rng, self.critic.members(), self.cfg.target_subset);
                 let q_rl = self.min_q(Params::Target, &pair, &b.next_obs, &a_rl, n);
                 let q_bc = self.min_q(Params::Target, &pair, &b.next_obs, &a_bc, n);
@@ -738,6 +789,15 @@ impl Td3Agent {
     }
 }
 
+/// `m` (on `plain`) on `host`: itself when they are one device.
+pub(crate) fn to_host<M: Module>(m: M, plain: &Device, host: &Device) -> M {
+    if plain == host {
+        m
+    } else {
+        m.to_device(host)
+    }
+}
+
 /// `(mean_B ‖clamp(μ) − a‖², its gradient in μ)`; the clamp passes no gradient where it binds,
 /// as torch's `clamp` does.
 pub fn bc_mse_grad(mu: &[f32], actions: &[f32], rows: usize) -> (f64, Vec<f32>) {
@@ -790,6 +850,40 @@ mod tests {
 
     fn agent() -> Td3Agent {
         agent_with(Td3Config::default())
+    }
+
+    /// What a learner on another device starts from: [`Td3Agent::moved`]'s record copy keeps
+    /// every net (online and target, actor and critic) and the bootstrap, on both learners.
+    /// Only the CPU exists here, so the copy is made onto a fresh CPU device value; the GPU
+    /// takes the same path with `Compute::Cuda(N).device()`.
+    #[test]
+    fn a_moved_agent_keeps_its_nets() {
+        for learner in [Learner::Burn, Learner::Fused] {
+            let mut a = agent_with(Td3Config { learner, ..Td3Config::default() });
+            let mut rng = stream_rng(1, Stream::Update, 0);
+            for k in 0..3 {
+                let b = batch(16 + k);
+                a.update_critic(&b, &mut rng);
+                a.update_actor(&b, &mut rng);
+            }
+            let mut nets = NetsConfig::cpu(4, 2);
+            nets.actor.hidden = 16;
+            nets.critic.hidden = 16;
+            let b = batch(8);
+            let probe = |a: &mut Td3Agent| {
+                let mu = a.act_mean(&b.obs, 8);
+                let q = a.min_q(Params::Target, &[0, 3], &b.obs, &b.actions, 8);
+                let q_online = a.min_q(Params::Online, &[1, 4], &b.obs, &b.actions, 8);
+                (mu, a.actor_target().num_params(), q, q_online)
+            };
+            let before = probe(&mut a);
+            let device = crate::Compute::Cpu.device().unwrap().autodiff();
+            let mut moved = a.rebuilt_on(&nets, &device).unwrap();
+            assert_eq!(probe(&mut moved), before, "{learner:?}");
+            assert_eq!(moved.device(), &device);
+            let same = moved.moved(&nets, &device).unwrap();
+            assert_eq!(same.device(), &device, "the same device is a no-op");
+        }
     }
 
     fn agent_with(cfg: Td3Config) -> Td3Agent {

@@ -40,6 +40,7 @@ use crate::agent::{Agent, AgentStats, Batches};
 use crate::bc::{BcLearner, BcSelect, DemoPairs};
 use crate::checkpoint::{self, Counters, EnvFailures};
 use crate::config::{Algo, DemoCut, TrainConfig};
+use crate::device::DeviceError;
 use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
 use crate::env::{Env, EnvError};
 use crate::exploration::{Exploration, NoiseUsed};
@@ -49,7 +50,7 @@ use crate::nets::{Actor, NetsConfig};
 use crate::replay::EpisodeReplay;
 use crate::rft::{Rft, RftReference};
 use crate::rng::{stream_rng, stream_seed, with_burn_rng, Stream};
-use crate::td3::{Bootstrap, Td3Agent, UpdateStats};
+use crate::td3::{Bootstrap, Learner, Td3Agent, UpdateStats};
 use crate::tensorboard::EventWriter;
 use crate::trajectory::Trajectory;
 
@@ -65,6 +66,9 @@ pub enum TrainError {
     /// The config failed [`TrainConfig::validate`] (the message names the keys).
     #[error("invalid config: {0}")]
     Config(String),
+    /// The learner's device cannot be used (the message names the missing feature or library).
+    #[error(transparent)]
+    Device(#[from] DeviceError),
     /// The [`EnvFactory`] could not make an environment.
     #[error("environment: {0}")]
     Env(String),
@@ -273,6 +277,9 @@ pub trait Observer {
     /// counted, and the run goes on unless it completes `max_consecutive_env_failures` in a row.
     /// Evaluations count theirs in [`EvalRow::env_errors`].
     fn env_error(&mut self, during: &str, error: &EnvError) {}
+    /// Something the run chose for itself that its caller should know, such as burn's learner
+    /// standing in for the fused one on a GPU.
+    fn note(&mut self, msg: &str) {}
 }
 
 /// Reports nothing.
@@ -333,6 +340,9 @@ pub fn train_with_extra_keys<F: EnvFactory>(
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
     cfg.validate().map_err(TrainError::Config)?;
+    // The device is probed first, so a missing GPU library fails the run before it writes.
+    let learner = cfg.device.device()?.autodiff();
+    let cfg = &on_device(cfg, resume, out, observer)?;
     let config_file = config_file_text(cfg, extra_keys)?;
     fs::create_dir_all(out).map_err(io_err(out))?;
     fs::write(out.join("config.toml"), config_file).map_err(io_err(out))?;
@@ -345,7 +355,7 @@ pub fn train_with_extra_keys<F: EnvFactory>(
     // `DONE` marks a finished run for sweeps and `ibrl.bc_run`; a (re)started run is not one.
     let _ = fs::remove_file(out.join("DONE"));
     // 1.
-    let mut run = Run::start(cfg, factory, demos, out, resume, observer)?;
+    let mut run = Run::start(cfg, factory, demos, (out, &learner), resume, observer)?;
     observer.started(cfg, run.c.step);
     if !run.resumed {
         run.pretrain(observer)?; // 2.
@@ -375,6 +385,61 @@ pub fn train_with_extra_keys<F: EnvFactory>(
     save_policy(&policy, cfg, out)?;
     fs::write(out.join("DONE"), "").map_err(io_err(out))?;
     Ok(Trained { policy, summary: run.summary() })
+}
+
+/// The Adam files of the fused learners in a checkpoint (TD3's actor and critic, IQL's Q and V).
+const FUSED_ADAM_FILES: [&str; 4] =
+    ["critic_adam.bin", "actor_adam.bin", "iql_q_adam.bin", "iql_v_adam.bin"];
+
+/// The config a run trains with on `cfg.device`. The fused learners are hand-written CPU code
+/// over host buffers, so on a GPU burn's learner stands in (`td3.learner`, or `iql.learner` for
+/// IQL, becomes `"burn"`), with a note to the observer. The run's `config.toml` records the
+/// learner that trained, so the run resumes with it on the CPU too. A checkpoint of a fused
+/// learner holds its Adam state in the fused learner's own layout, which burn's cannot read: on
+/// a GPU it is refused with an error that says to resume on the CPU. BC (`algo = "bc"`, and
+/// IBRL's BC pretraining) trains on the CPU whatever the device.
+fn on_device(
+    cfg: &TrainConfig,
+    resume: bool,
+    out: &Path,
+    observer: &mut dyn Observer,
+) -> Result<TrainConfig, TrainError> {
+    let mut cfg = cfg.clone();
+    if !cfg.device.is_gpu() {
+        return Ok(cfg);
+    }
+    if cfg.algo == Algo::Bc {
+        observer.note(&format!(
+            "algo = \"bc\" trains on the CPU (--device {} is not used)",
+            cfg.device
+        ));
+        return Ok(cfg);
+    }
+    let root = out.join("checkpoints");
+    let latest = if resume { checkpoint::latest(&root).map_err(ckpt(&root))? } else { None };
+    if let Some(dir) = latest {
+        if let Some(f) = FUSED_ADAM_FILES.iter().find(|f| dir.join(f).exists()) {
+            let msg = format!(
+                "{f}: this checkpoint was trained by a fused learner, which runs on the CPU only \
+                 (its Adam state is in the fused learner's own layout, not burn's); resume it \
+                 with --device cpu"
+            );
+            return Err(TrainError::Checkpoint { path: dir, msg });
+        }
+    }
+    let (key, learner) = match cfg.algo {
+        Algo::Iql => ("iql.learner", &mut cfg.iql.learner),
+        _ => ("td3.learner", &mut cfg.td3.learner),
+    };
+    if *learner == Learner::Fused {
+        *learner = Learner::Burn;
+        observer.note(&format!(
+            "--device {}: {key} = \"burn\" instead of \"fused\" (the fused learner is CPU code); \
+             the run's config.toml records it",
+            cfg.device
+        ));
+    }
+    Ok(cfg)
 }
 
 /// `config.toml`: the caller's `extra_keys`, then `cfg`.
@@ -447,11 +512,13 @@ struct Run<'a, F: EnvFactory> {
 
 impl<'a, F: EnvFactory> Run<'a, F> {
     /// Builds the method's agent and exploration (and IBRL's BC policy), or restores them.
+    /// `learner` is the autodiff device the agent trains on; the nets are initialised on the
+    /// host (so a seed gives the same nets on every device) and moved there.
     fn start(
         cfg: &'a TrainConfig,
         factory: &'a F,
         demos: &[Trajectory],
-        out: &'a Path,
+        (out, learner): (&'a Path, &Device),
         resume: bool,
         observer: &mut dyn Observer,
     ) -> Result<Self, TrainError> {
@@ -460,7 +527,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         check_demo_dims(demos, obs_dim, action_dim)?;
         let rl_demos = &demos[..cfg.demos.num.min(demos.len())];
         let nets = cfg.nets(obs_dim, action_dim);
-        let device = Device::flex().autodiff();
+        let device = crate::device::host_device().autodiff();
         let bc_policy = match cfg.algo {
             Algo::Ibrl => Some(ibrl_bc_policy(cfg, factory, demos, out, &nets, observer)?),
             _ => None,
@@ -473,6 +540,10 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let ckpt_root = out.join("checkpoints");
         let latest =
             if resume { checkpoint::latest(&ckpt_root).map_err(ckpt(&ckpt_root))? } else { None };
+        if latest.is_none() {
+            // A checkpoint loads straight onto the learner's device; fresh nets move there.
+            agent = agent.moved(&nets, learner).map_err(TrainError::Config)?;
+        }
         let (c, replay) = match &latest {
             Some(dir) => {
                 let c = checkpoint::read_counters(dir).map_err(ckpt(dir))?;
@@ -482,7 +553,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                     &mut exploration,
                     &nets,
                     cfg.replay.clone(),
-                    &device,
+                    learner,
                 )
                 .map_err(ckpt(dir))?;
                 (c, replay)
@@ -1227,4 +1298,65 @@ fn parse_eval_row(line: &str) -> Option<EvalRow> {
         // Empty in rows upgraded from before the column.
         env_errors: f.get(5).and_then(|e| e.parse().ok()).unwrap_or(0),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Compute;
+
+    #[derive(Default)]
+    struct Notes(Vec<String>);
+    impl Observer for Notes {
+        fn note(&mut self, msg: &str) {
+            self.0.push(msg.to_string());
+        }
+    }
+
+    fn scratch(tag: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("dgn-core-on-device-{tag}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        d
+    }
+
+    /// On the CPU nothing changes; on a GPU burn's learner replaces the fused one (with a
+    /// note), in the section the method trains with; BC stays as it is.
+    #[test]
+    fn a_gpu_run_trains_with_burns_learner() {
+        let out = scratch("fresh");
+        let cpu = TrainConfig::dgn();
+        assert_eq!(on_device(&cpu, false, &out, &mut Notes::default()).unwrap(), cpu);
+        let mut notes = Notes::default();
+        let gpu =
+            on_device(&cpu.clone().device(Compute::Cuda(0)), false, &out, &mut notes).unwrap();
+        assert_eq!((gpu.td3.learner, gpu.iql.learner), (Learner::Burn, Learner::Fused));
+        assert!(notes.0[0].contains("td3.learner = \"burn\""), "{:?}", notes.0);
+        let iql = TrainConfig::iql().device(Compute::Cuda(1));
+        let gpu = on_device(&iql, false, &out, &mut Notes::default()).unwrap();
+        assert_eq!((gpu.td3.learner, gpu.iql.learner), (Learner::Fused, Learner::Burn));
+        let mut notes = Notes::default();
+        let bc = TrainConfig::bc().device(Compute::Cuda(0));
+        assert_eq!(on_device(&bc, false, &out, &mut notes).unwrap(), bc);
+        assert!(notes.0[0].contains("trains on the CPU"), "{:?}", notes.0);
+    }
+
+    /// A fused learner's checkpoint resumes on the CPU only; burn's resumes anywhere.
+    #[test]
+    fn a_fused_checkpoint_is_refused_on_a_gpu_before_anything_is_written() {
+        let out = scratch("resume");
+        let dir = out.join("checkpoints/step-000000100");
+        fs::create_dir_all(&dir).unwrap();
+        fs::write(out.join("checkpoints/LATEST"), "step-000000100").unwrap();
+        fs::write(dir.join("critic_optim.bpk"), "").unwrap();
+        let gpu = TrainConfig::rlpd().device(Compute::Cuda(0));
+        let burn = on_device(&gpu, true, &out, &mut Notes::default()).unwrap();
+        assert_eq!(burn.td3.learner, Learner::Burn);
+        fs::write(dir.join("critic_adam.bin"), "").unwrap();
+        let e = on_device(&gpu, true, &out, &mut Notes::default()).unwrap_err().to_string();
+        assert!(e.contains("critic_adam.bin") && e.contains("resume it with --device cpu"), "{e}");
+        let cpu = on_device(&TrainConfig::rlpd(), true, &out, &mut Notes::default()).unwrap();
+        assert_eq!(cpu.td3.learner, Learner::Fused);
+        fs::remove_dir_all(&out).unwrap();
+    }
 }

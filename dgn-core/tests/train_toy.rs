@@ -15,7 +15,8 @@ use dgn_core::report::{
     Summary, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
 };
 use dgn_core::{
-    Env, EnvError, EnvFactory, Observer, Policy, Silent, Step, TrainConfig, TrainError, Trajectory,
+    Compute, Env, EnvError, EnvFactory, Learner, Observer, Policy, Silent, Step, TrainConfig,
+    TrainError, Trajectory,
 };
 
 /// [`dgn_core::train`], returning the summary alone.
@@ -664,6 +665,34 @@ fn checkpoints_of_another_format_are_refused_by_version() {
         "{msg}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The device is chosen per start of a run and never recorded: a run of burn's learner (the
+/// one a GPU trains with) resumes given a device value of its own, here the CPU's (a GPU
+/// takes the same path: its checkpoints are device-independent burn records). A GPU asked of a
+/// build without the `cuda` feature fails before the run writes anything.
+#[test]
+fn the_device_is_chosen_per_start_and_never_recorded() {
+    let dir = out_dir("device");
+    let mut cfg = config("dgn", 200).device(Compute::Cpu);
+    cfg.td3.learner = Learner::Burn;
+    train(&cfg, &factory, &demos(8), &dir, false, &mut Silent).unwrap();
+    let toml = read(&dir.join("config.toml"));
+    assert!(!toml.contains("device") && toml.contains("learner = \"burn\""), "{toml}");
+    let longer = cfg.clone().steps(300);
+    let s = train(&longer, &factory, &demos(8), &dir, true, &mut Silent).unwrap();
+    assert_eq!(s.steps, 300);
+    std::fs::remove_dir_all(&dir).unwrap();
+    #[cfg(not(feature = "cuda"))]
+    {
+        let gpu = out_dir("device-gpu");
+        let err =
+            train(&cfg.device(Compute::Cuda(0)), &factory, &demos(8), &gpu, false, &mut Silent)
+                .unwrap_err();
+        assert!(matches!(err, TrainError::Device(_)), "{err}");
+        assert!(err.to_string().contains("`cuda` feature"), "{err}");
+        assert!(!gpu.join("config.toml").exists());
+    }
 }
 
 #[test]

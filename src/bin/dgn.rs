@@ -137,6 +137,10 @@ enum Bench {
         /// The critic's implementation: fused (default) or burn (the reference path).
         #[arg(long, default_value = "fused", value_parser = parse_learner)]
         learner: dgn_core::Learner,
+        /// Where the learner runs: cpu, or cuda[:N] (a build with --features cuda; the learner
+        /// is then burn's).
+        #[arg(long, default_value = "cpu", value_parser = dgn_core::Compute::parse)]
+        device: dgn_core::Compute,
         #[arg(long)]
         json: bool,
     },
@@ -217,6 +221,10 @@ struct TrainArgs {
     /// Episodes per evaluation video (at most eval_episodes).
     #[arg(long, default_value_t = 2, requires = "video_every")]
     video_episodes: usize,
+    /// Where the learner trains: cpu, or cuda[:N] (a build with --features cuda). Not part of
+    /// the run's config: a run resumes on either device.
+    #[arg(long, default_value = "cpu", value_parser = dgn_core::Compute::parse)]
+    device: dgn_core::Compute,
 }
 
 #[derive(clap::Args)]
@@ -415,6 +423,8 @@ fn train(a: TrainArgs) -> CliResult {
         }
         (cfg, out, false)
     };
+    let mut cfg = cfg;
+    cfg.train.device = a.device;
     eprintln!("run directory {}", out.display());
     let mut obs = dgn_rs::train::ProgressObserver::new(!a.quiet).with_task(cfg.task);
     if let Some(every) = a.video_every {
@@ -594,12 +604,12 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot(args),
         Command::Video(args) => video(*args),
         Command::Bench {
-            what: Bench::Learner { preset, iters, threads, default_malloc, learner, json },
+            what: Bench::Learner { preset, iters, threads, default_malloc, learner, device, json },
         } => {
             if !default_malloc {
                 dgn_core::tune_allocator();
             }
-            bench_learner(preset, iters, threads, learner, json)
+            bench_learner(preset, iters, threads, (learner, device), json)
         }
         Command::Bench { what: Bench::Peak { threads, json } } => bench_peak(threads, json),
         Command::Bench { what: Bench::Env { task, steps, reps, skip_parked_contacts, json } } => {
@@ -678,23 +688,25 @@ fn bench_learner(
     preset: dgn_core::Preset,
     iters: usize,
     threads: usize,
-    learner: dgn_core::Learner,
+    (learner, device): (dgn_core::Learner, dgn_core::Compute),
     json: bool,
 ) -> CliResult {
+    use dgn_rs::bench_learner::BenchSpec;
     if iters == 0 {
         return Err("--iters must be positive".into());
     }
     dgn_core::set_threads(threads);
     let threads = dgn_core::threads(threads);
-    let b =
-        dgn_rs::bench_learner::bench_learner(preset, learner, iters, (iters / 4).max(3), threads);
+    let warmup = (iters / 4).max(3);
+    let spec = BenchSpec { preset, learner, device, iters, warmup, threads };
+    let b = dgn_rs::bench_learner::bench_learner(spec)?;
     if json {
         println!("{}", serde_json::to_string(&b)?);
         return Ok(());
     }
     println!(
-        "{} preset, {} learner ({} threads, batch {}): critic {:.1} updates/s ({} params, {:.1} GFLOP/s), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
-        b.preset, b.learner, b.threads, b.batch, b.critic_updates_per_s, b.critic_params,
+        "{} preset, {} learner on {} ({} threads, batch {}): critic {:.1} updates/s ({} params, {:.1} GFLOP/s), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
+        b.preset, b.learner, b.gpu.as_deref().unwrap_or(b.device.as_str()), b.threads, b.batch, b.critic_updates_per_s, b.critic_params,
         b.critic_gflop_per_s, b.actor_updates_per_s, b.actor_params, b.rl_train_ms, b.refit_ms,
         b.refit_pairs, b.act_us
     );
