@@ -180,6 +180,26 @@ pub fn host_device() -> Device {
     Device::flex()
 }
 
+/// Makes burn's `Device::default()` the host, once, unless `BURN_DEVICE` is set. burn-optim
+/// 0.22.1's `ModuleOptimizer::load_record` builds a loaded optimiser state on
+/// `Device::default()`, which a build with the `cuda` feature makes the GPU (burn-dispatch's
+/// order puts CUDA first); the state moves to its parameter's device at the next step anyway.
+/// Loading on the host is right for either device and never touches a GPU that is absent (a
+/// CPU resume with a cuda build on a machine without one). Called before every optimiser
+/// load; a no-op without the feature. It sets an environment variable, so it runs on the
+/// thread that restores a checkpoint, before the run's worker threads start.
+pub(crate) fn load_optimizers_on_host() {
+    #[cfg(feature = "cuda")]
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            if std::env::var_os("BURN_DEVICE").is_none() {
+                std::env::set_var("BURN_DEVICE", "flex");
+            }
+        });
+    }
+}
+
 #[cfg(not(feature = "cuda"))]
 mod cuda {
     use super::{Compute, DeviceError, GpuInfo};

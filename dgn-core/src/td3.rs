@@ -231,6 +231,7 @@ impl AdamFiles {
 
 /// Replaces `opt` by the optimiser state in `dir/file` (a burn record), the error naming `file`.
 pub fn reload_optimizer(opt: &mut ModuleOptimizer, dir: &Path, file: &str) -> Result<(), String> {
+    crate::device::load_optimizers_on_host();
     let old = std::mem::replace(opt, AdamConfig::new().init());
     *opt = old.load(dir.join(file)).map_err(|e| format!("{file}: {e}"))?;
     Ok(())
