@@ -334,7 +334,8 @@ mod cuda {
             let x = Tensor::<1>::from_data(TensorData::new(vec![1f32, 2.0], [2]), &dev);
             x.clone().add(x).into_data().try_into_vec::<f32>().ok()
         };
-        match std::panic::catch_unwind(run) {
+        // The device is not touched again after a panic: only its error is kept.
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
             Ok(Some(v)) if v == [2.0, 4.0] => Ok(()),
             Ok(v) => Err(DeviceError::Runtime { device, detail: format!("1+1, 2+2 gave {v:?}") }),
             Err(p) => {
