@@ -240,6 +240,8 @@ pub struct ProgressObserver {
     pub print_evals: bool,
     /// Films evaluations (`--video-every`).
     videos: Option<crate::video::EvalVideos>,
+    /// The run directory whose policy is kept at each checkpoint (`--keep-policies`).
+    keep_policies: Option<PathBuf>,
 }
 
 impl ProgressObserver {
@@ -265,7 +267,14 @@ impl ProgressObserver {
             noise: String::new(),
             print_evals: true,
             videos: None,
+            keep_policies: None,
         }
+    }
+
+    /// Keeps a copy of run `run`'s policy at each checkpoint: see [`keep_policy`].
+    pub fn keeping_policies(mut self, run: &Path) -> Self {
+        self.keep_policies = Some(run.to_path_buf());
+        self
     }
 
     /// Films evaluations with `videos`.
@@ -409,7 +418,14 @@ impl Observer for ProgressObserver {
         }
     }
 
-    fn checkpoint(&mut self, _step: u64, _dir: &Path) {}
+    fn checkpoint(&mut self, step: u64, _dir: &Path) {
+        if let Some(run) = &self.keep_policies {
+            if let Err(e) = keep_policy(run, step) {
+                self.line(format!("warning: no more kept policies: {e}"));
+                self.keep_policies = None;
+            }
+        }
+    }
 
     fn env_error(&mut self, during: &str, error: &dgn_core::EnvError) {
         self.line(format!("warning: {during}: {error} (counted in train.csv)"));
@@ -426,6 +442,30 @@ impl Drop for ProgressObserver {
             b.finish();
         }
     }
+}
+
+/// Where [`keep_policy`] keeps the policy of step `step`.
+pub fn kept_policy_dir(run: &Path, step: u64) -> PathBuf {
+    run.join("policies").join(format!("step-{step:09}"))
+}
+
+/// Copies `run/policy/` (the policy a checkpoint just wrote) to `run/policies/step-<S>/`, so
+/// that `dgn video RUN --checkpoint S` can film it after later checkpoints replace it.
+pub fn keep_policy(run: &Path, step: u64) -> Result<PathBuf, String> {
+    let (from, to) = (run.join("policy"), kept_policy_dir(run, step));
+    let io = |p: &Path| {
+        let p = p.display().to_string();
+        move |e: std::io::Error| format!("{p}: {e}")
+    };
+    std::fs::create_dir_all(&to).map_err(io(&to))?;
+    for entry in std::fs::read_dir(&from).map_err(io(&from))? {
+        let path = entry.map_err(io(&from))?.path();
+        if path.is_file() {
+            let dest = to.join(path.file_name().expect("a file has a name"));
+            std::fs::copy(&path, &dest).map_err(io(&dest))?;
+        }
+    }
+    Ok(to)
 }
 
 /// `h:mm:ss`.

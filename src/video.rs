@@ -217,12 +217,42 @@ pub fn video_of_run(
     write(out, clips, opts)
 }
 
+/// The policy to film in `run`: the newest (`run` itself, a run or a policy directory), or the
+/// one the checkpoint at env step `step` kept (`--keep-policies`), with an error listing the
+/// kept steps.
+pub fn policy_dir(run: &Path, step: Option<u64>) -> Result<PathBuf, String> {
+    let Some(step) = step else { return Ok(run.to_path_buf()) };
+    let dir = crate::train::kept_policy_dir(run, step);
+    if dir.join("policy.json").is_file() {
+        return Ok(dir);
+    }
+    let mut kept: Vec<String> = std::fs::read_dir(run.join("policies"))
+        .map(|d| {
+            d.flatten()
+                .filter_map(|e| e.file_name().to_str()?.strip_prefix("step-").map(str::to_string))
+                .filter_map(|s| s.parse::<u64>().ok().map(|n| n.to_string()))
+                .collect()
+        })
+        .unwrap_or_default();
+    kept.sort_by_key(|s| s.parse::<u64>().unwrap_or(0));
+    let hint = if kept.is_empty() {
+        "train with --keep-policies to keep one per checkpoint".to_string()
+    } else {
+        format!("kept: {}", kept.join(", "))
+    };
+    Err(format!("{}: no policy kept for checkpoint {step} ({hint})", run.display()))
+}
+
 /// The config of the run `path` belongs to: `path/config.toml`, or for a policy directory
-/// `path/../config.toml`.
+/// `path/../config.toml` (a run's `policy/`) or `path/../../config.toml` (a kept one).
 fn run_config(path: &Path) -> Result<crate::train::RunConfig, String> {
-    let candidates = [path.join("config.toml"), path.join("../config.toml")];
+    let candidates =
+        [path.join("config.toml"), path.join("../config.toml"), path.join("../../config.toml")];
     let file = candidates.iter().find(|f| f.is_file()).ok_or_else(|| {
-        format!("{}: no config.toml there or one level up: not a run directory?", path.display())
+        format!(
+            "{}: no config.toml there or up to two levels up: not a run directory?",
+            path.display()
+        )
     })?;
     let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
     crate::train::RunConfig::from_toml(&text).map_err(|e| format!("{}: {e}", file.display()))

@@ -172,6 +172,9 @@ fn train_video_every_films_the_evaluation_episodes() {
         "60",
         "--video-episodes",
         "2",
+        "--set",
+        "checkpoint_every=25",
+        "--keep-policies",
     ]);
     assert_eq!(code, 0, "{stderr}");
     let eval = std::fs::read_to_string(out.join("eval.csv")).unwrap();
@@ -238,5 +241,41 @@ fn train_video_every_films_the_evaluation_episodes() {
     let (code, _, stderr) =
         dgn(&["video", out.join("policy").to_str().unwrap(), "-o", gif.to_str().unwrap()]);
     assert_eq!(code, 0, "{stderr}");
+
+    // --keep-policies kept each checkpoint's policy (checkpoints come at episode ends, every
+    // 25 steps here: 25 and 50; the budget ends the run mid-episode at 60); --checkpoint
+    // films one, and a step without one lists those kept.
+    let mut kept: Vec<String> = std::fs::read_dir(out.join("policies"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    kept.sort();
+    assert_eq!(kept, ["step-000000025", "step-000000050"]);
+    // A kept policy is the one its checkpoint wrote: the same files as policy/ has.
+    let files = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(files(&out.join("policies/step-000000050")), files(&out.join("policy")));
+    let (code, stdout, stderr) = dgn(&[
+        "video",
+        run,
+        "--checkpoint",
+        "25",
+        "--seed",
+        "5",
+        "--json",
+        "-o",
+        gif.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("\"seed 5\""), "{stdout}");
+    let (code, _, stderr) = dgn(&["video", run, "--checkpoint", "7", "-o", gif.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(stderr.contains("no policy kept for checkpoint 7 (kept: 25, 50)"), "{stderr}");
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -267,6 +267,10 @@ struct TrainArgs {
     /// Episodes per evaluation video (at most eval_episodes).
     #[arg(long, default_value_t = 2, requires = "video_every")]
     video_episodes: usize,
+    /// Keep a copy of the policy at every checkpoint in <run>/policies/step-<S>/ (a run
+    /// otherwise keeps only its newest), for `dgn video RUN --checkpoint S`.
+    #[arg(long)]
+    keep_policies: bool,
     /// Where the learner trains: cpu, or cuda[:N] (a build with --features cuda). Not part of
     /// the run's config: a run resumes on either device.
     #[arg(long, default_value = "cpu", value_parser = dgn_core::Compute::parse)]
@@ -476,6 +480,9 @@ fn train(a: TrainArgs) -> CliResult {
     if let Some(every) = a.video_every {
         obs = obs.with_videos(dgn_rs::video::EvalVideos::new(&out, &cfg, every, a.video_episodes)?);
     }
+    if a.keep_policies {
+        obs = obs.keeping_policies(&out);
+    }
     // dgn-core leaves the allocator alone; this program opts in (see its docs).
     dgn_core::tune_allocator();
     let summary = dgn_rs::train::run(&cfg, &out, resume, &mut obs)?;
@@ -490,6 +497,10 @@ struct VideoArgs {
     /// a policy directory (a run's policy/ or a copy of it kept aside).
     #[arg(required_unless_present = "demos", conflicts_with = "demos")]
     run: Option<PathBuf>,
+    /// The policy a checkpoint at env step S kept (a run trained with --keep-policies), instead
+    /// of the newest.
+    #[arg(long, value_name = "S", requires = "run")]
+    checkpoint: Option<u64>,
     /// Render this demo file's demos instead (robomimic/robosuite HDF5), from their states.
     #[arg(long, value_name = "FILE")]
     demos: Option<PathBuf>,
@@ -568,7 +579,10 @@ fn video(a: VideoArgs) -> CliResult {
     };
     let episodes = a.episodes as usize;
     let summary = match (&a.run, &a.demos) {
-        (Some(run), None) => video_of_run(run, (episodes, a.seed), &opts, &a.out)?,
+        (Some(run), None) => {
+            let policy = dgn_rs::video::policy_dir(run, a.checkpoint)?;
+            video_of_run(&policy, (episodes, a.seed), &opts, &a.out)?
+        }
         (None, Some(file)) => video_of_demos(file, a.task, (&a.demo, episodes), &opts, &a.out)?,
         _ => unreachable!("clap requires exactly one of RUN and --demos"),
     };
