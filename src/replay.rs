@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use envs::robomimic::DemoFile;
+use envs::robomimic::{Array2, DemoFile};
 use envs::{EnvConfig, PhysicsOrder, RobosuiteEnv, TaskKind};
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -51,11 +51,8 @@ pub fn replay_file(
     let mut out = Vec::new();
     for name in demos {
         let g = format!("data/{name}");
-        let states = f.array(&format!("{g}/states")).map_err(|e| e.to_string())?;
+        let states = start_demo(&f, &mut env, &name)?;
         let actions = f.array(&format!("{g}/actions")).map_err(|e| e.to_string())?;
-        let xml = f.attr_string(&g, "model_file").map_err(|e| e.to_string())?;
-        let origin = format!("{}:{g}@model_file", path.display());
-        env.reset_to(states.row(0), Some((&xml, &origin))).map_err(|e| e.to_string())?;
         let obs_keys: Vec<String> = f
             .members(&format!("{g}/obs"))
             .unwrap_or_default()
@@ -129,4 +126,15 @@ pub fn replay_file(
         max_qpos_err,
         demos: out,
     })
+}
+
+/// Resets `env` to demo `name`'s first state under the demo's own `model_file`, as robomimic's
+/// `reset_to` does (for `dgn replay` and `dgn video`), and returns its states.
+pub fn start_demo(f: &DemoFile, env: &mut RobosuiteEnv, name: &str) -> Result<Array2, String> {
+    let g = format!("data/{name}");
+    let states = f.array(&format!("{g}/states")).map_err(|e| e.to_string())?;
+    let xml = f.attr_string(&g, "model_file").map_err(|e| e.to_string())?;
+    let origin = format!("{}:{g}@model_file", f.path().display());
+    env.reset_to(states.row(0), Some((&xml, &origin))).map_err(|e| e.to_string())?;
+    Ok(states)
 }

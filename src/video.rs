@@ -144,18 +144,17 @@ pub fn policy_clips(
         .collect()
 }
 
-/// Films demos `names` of `file` from their recorded states (no physics is run): one frame
-/// per state, every `stride`-th and the last, so at stride 1 a demo of T samples gives T
-/// frames.
+/// Films demos `names` of `f` from their recorded states (no physics is run): one frame per
+/// state, every `stride`-th and the last, so at stride 1 a demo of T samples gives T frames.
 pub fn demo_clips(
-    file: &Path,
+    f: &DemoFile,
     task: Option<TaskKind>,
     names: &[String],
     renderer: &mut Renderer,
     opts: &VideoOptions,
 ) -> Result<Vec<(Clip, EpisodeInfo)>, String> {
-    let f = DemoFile::open(file).map_err(|e| e.to_string())?;
-    let check = crate::validate::check(&f, task, Some(names));
+    let file = f.path();
+    let check = crate::validate::check(f, task, Some(names));
     check.refuse(file, false)?;
     let task = check
         .task
@@ -164,10 +163,7 @@ pub fn demo_clips(
     let mut out = Vec::new();
     for name in names {
         let g = format!("data/{name}");
-        let states = f.array(&format!("{g}/states")).map_err(|e| e.to_string())?;
-        let xml = f.attr_string(&g, "model_file").map_err(|e| e.to_string())?;
-        let origin = format!("{}:{g}@model_file", file.display());
-        env.reset_to(states.row(0), Some((&xml, &origin))).map_err(|e| e.to_string())?;
+        let states = crate::replay::start_demo(f, &mut env, name)?;
         let (mut frames, mut success) = (Vec::new(), false);
         let last = states.rows - 1;
         for t in 0..states.rows {
@@ -266,14 +262,14 @@ pub fn video_of_demos(
     opts: &VideoOptions,
     out: &Path,
 ) -> Result<VideoSummary, String> {
+    let f = DemoFile::open(file).map_err(|e| e.to_string())?;
     let names: Vec<String> = if names.is_empty() {
-        let f = DemoFile::open(file).map_err(|e| e.to_string())?;
         f.demos().map_err(|e| e.to_string())?.into_iter().take(episodes).collect()
     } else {
         names.to_vec()
     };
     let mut renderer = opts.renderer()?;
-    let clips = demo_clips(file, task, &names, &mut renderer, opts)?;
+    let clips = demo_clips(&f, task, &names, &mut renderer, opts)?;
     write(out, clips, opts)
 }
 

@@ -56,38 +56,31 @@ pub fn compose(clips: &[Clip], layout: Layout, delay_cs: u16) -> Result<Vec<(Ima
     match layout {
         Layout::Grid { columns } => Ok(with_hold(grid_frames(clips, columns)?).collect()),
         Layout::Sequence => {
+            frame_size(clips)?;
             let mut out = Vec::new();
             for clip in clips {
                 out.extend(with_hold(grid_frames(std::slice::from_ref(clip), 1)?));
-            }
-            if out.is_empty() {
-                return Err("no frames to write".into());
-            }
-            let (w, h) = (out[0].0.width, out[0].0.height);
-            if let Some((bad, _)) = out.iter().find(|(f, _)| (f.width, f.height) != (w, h)) {
-                return Err(format!(
-                    "frames of {w}x{h} and {}x{} in one GIF",
-                    bad.width, bad.height
-                ));
             }
             Ok(out)
         }
     }
 }
 
+/// The one size of every frame of `clips`: an error if they have none or two sizes.
+fn frame_size(clips: &[Clip]) -> Result<(usize, usize), String> {
+    let mut frames = clips.iter().flat_map(|c| &c.frames);
+    let first = frames.next().ok_or_else(|| "no frames to write".to_string())?;
+    let (w, h) = (first.width, first.height);
+    match frames.find(|f| (f.width, f.height) != (w, h)) {
+        Some(bad) => Err(format!("frames of {w}x{h} and {}x{} in one GIF", bad.width, bad.height)),
+        None => Ok((w, h)),
+    }
+}
+
 /// The frames of `clips` laid out side by side: frame `t` of the result shows each clip at
 /// `min(t, len − 1)`. All frames of all clips must have one size.
 pub fn grid_frames(clips: &[Clip], columns: usize) -> Result<Vec<Image>, String> {
-    let first = clips
-        .iter()
-        .flat_map(|c| c.frames.first())
-        .next()
-        .ok_or_else(|| "no frames to write".to_string())?;
-    let (w, h) = (first.width, first.height);
-    if let Some(bad) = clips.iter().flat_map(|c| &c.frames).find(|f| (f.width, f.height) != (w, h))
-    {
-        return Err(format!("frames of {}x{} and {}x{} in one grid", w, h, bad.width, bad.height));
-    }
+    let (w, h) = frame_size(clips)?;
     let n = clips.len();
     let cols = if columns == 0 { n } else { columns.min(n) };
     let rows = n.div_ceil(cols);

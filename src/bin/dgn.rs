@@ -546,10 +546,12 @@ struct VideoArgs {
 }
 
 fn parse_size(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("size {s:?}: expected WIDTHxHEIGHT, e.g. 320x240, each 16 to 4096");
+    let sides = envs::sim::SIDE_PIXELS;
+    let (lo, hi) = (sides.start(), sides.end());
+    let bad = || format!("size {s:?}: expected WIDTHxHEIGHT, e.g. 320x240, each {lo} to {hi}");
     let (w, h) = s.split_once('x').ok_or_else(bad)?;
     let (w, h): (usize, usize) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
-    if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
+    if !sides.contains(&w) || !sides.contains(&h) {
         return Err(bad());
     }
     Ok((w, h))

@@ -16,7 +16,7 @@ pub use data::{Contact, Data, Warning};
 pub use error::{SimError, SimResult};
 pub use handlers::take_warnings;
 pub use model::{Model, ModelEditor, ObjKind};
-pub use render::{Camera, Caption, Image, Look, Renderer, DEFAULT_SAMPLES};
+pub use render::{Camera, Caption, Image, Look, Renderer, DEFAULT_SAMPLES, SIDE_PIXELS};
 
 /// The MuJoCo version the safe layer runs on, after checking header and library agree.
 pub fn mujoco_version() -> SimResult<i32> {

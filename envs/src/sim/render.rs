@@ -214,6 +214,9 @@ pub struct Renderer {
     gl: GlContext,
 }
 
+/// The image sides a [`Renderer`] takes, in pixels.
+pub const SIDE_PIXELS: std::ops::RangeInclusive<usize> = 16..=4096;
+
 /// MuJoCo's default `offsamples`. Mesa's software rasteriser pays for it: a 320x240 Lift
 /// frame takes ~3x as long as without (`dgn bench render --msaa`).
 pub const DEFAULT_SAMPLES: i32 = 4;
@@ -222,12 +225,13 @@ pub const DEFAULT_SAMPLES: i32 = 4;
 const MAX_GEOM: i32 = 2000;
 
 impl Renderer {
-    /// A renderer of `width × height` images (each at least 16 and at most 4096).
+    /// A renderer of `width × height` images (each side in [`SIDE_PIXELS`]).
     pub fn new(width: usize, height: usize, look: Look) -> SimResult<Renderer> {
         handlers::init()?;
-        if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
+        if !SIDE_PIXELS.contains(&width) || !SIDE_PIXELS.contains(&height) {
+            let (lo, hi) = (SIDE_PIXELS.start(), SIDE_PIXELS.end());
             return Err(SimError::Render {
-                message: format!("image size {width}x{height}: each side must be 16 to 4096"),
+                message: format!("image size {width}x{height}: each side must be {lo} to {hi}"),
             });
         }
         let gl = GlContext::new().map_err(|message| SimError::Render { message })?;
