@@ -13,3 +13,7 @@ pub mod sweep;
 pub mod train;
 pub mod validate;
 pub mod video;
+
+/// The commit this `dgn` was built from (`git rev-parse`, `-dirty` with uncommitted changes to
+/// tracked files; `unknown` outside a git checkout), recorded with every sweep run.
+pub const BUILD_COMMIT: &str = env!("DGN_BUILD_COMMIT");

@@ -197,8 +197,7 @@ pub fn demos_for(cfg: &RunConfig, progress: bool) -> Result<Vec<dgn_core::Trajec
     let filter = (!cfg.demos.filter.is_empty()).then_some(cfg.demos.filter.as_str());
     // BC may clone a different number of demos than the RL phase uses (IBRL on ToolHang: 200
     // for BC, 50 for RL); the first max(…) are loaded and each phase takes its own prefix.
-    let trains_bc = cfg.algo == Algo::Bc || (cfg.algo == Algo::Ibrl && cfg.ibrl.bc_run.is_empty());
-    let n = if trains_bc { cfg.demos.num.max(cfg.bc.num_demos) } else { cfg.demos.num };
+    let n = if cfg.trains_bc() { cfg.demos.num.max(cfg.bc.num_demos) } else { cfg.demos.num };
     load_demos(&path, task, filter, n)
 }
 
@@ -215,7 +214,7 @@ pub fn run(
     cfg.device.device().map_err(|e| e.to_string())?;
     dgn_core::set_threads(cfg.threads);
     let demos = demos_for(cfg, true)?;
-    let horizon = cfg.horizon;
+    let horizon = cfg.env_horizon();
     let factory = move || TaskEnv::new(task, horizon);
     let extra = cfg.task_line();
     dgn_core::advanced::train_with_extra_keys(

@@ -135,7 +135,8 @@ fn baseline_configs_mirror_the_digest() {
             100_000,
             (50, 1_400_000, 50_000),
             (10, 200_000),
-            (10, 200_000, 10_000),
+            // Every 5000 steps, as its offline phase evaluates (`train_iql.py:540-545`; issue 23).
+            (10, 200_000, 5_000),
             (10, 10),
         ),
         (
@@ -192,12 +193,17 @@ fn baseline_configs_mirror_the_digest() {
                 |steps: u64, log: u64| if cpu { (steps.min(cap), 2500) } else { (steps, log) };
             // ToolHang's 200 BC demos exceed the default dataset's 50 at the cpu preset.
             let bc_demos = if cpu { bc.0.min(50) } else { bc.0 };
+            // BC evaluates for `eval_episode_len`: 300, ToolHang 900 (`bc/dataset.py:26,186`).
+            let eval_horizon = if task == TaskKind::ToolHang { 900 } else { 300 };
 
             let c = load(Algo::Ibrl);
             assert_eq!((c.steps, c.eval_every), budget(ibrl.1, ibrl.2), "{task:?} ibrl");
             assert_eq!((c.demos.num, c.warmup_episodes, c.actor_dropout), (ibrl.0, warmup, 0.5));
             assert_eq!(c.td3, dgn_core::Td3Config { mix_rate: 1.0, ..Default::default() });
-            assert_eq!(c.bc, BcConfig { epochs: bc.1, num_demos: bc_demos, ..Default::default() });
+            assert_eq!(
+                c.bc,
+                BcConfig { epochs: bc.1, num_demos: bc_demos, eval_horizon, ..Default::default() }
+            );
             assert_eq!(c.ibrl, IbrlConfig::default());
             assert_eq!((c.ibrl.beta, c.bc.dropout, c.bc.grad_clip), (10.0, 0.0, 100.0));
 
@@ -217,7 +223,10 @@ fn baseline_configs_mirror_the_digest() {
             assert_eq!((c.iql.offline_updates, c.iql.update_every), (25_000, 1));
 
             let c = load(Algo::Bc);
-            assert_eq!(c.bc, BcConfig { epochs: bc.1, num_demos: bc_demos, ..Default::default() });
+            assert_eq!(
+                c.bc,
+                BcConfig { epochs: bc.1, num_demos: bc_demos, eval_horizon, ..Default::default() }
+            );
             assert_eq!((c.bc.epoch_len, c.bc.batch_size, c.bc.lr), (10_000, 256, 1e-4));
             for algo in [Algo::Ibrl, Algo::Rft, Algo::Iql, Algo::Bc] {
                 let file =
@@ -349,6 +358,29 @@ fn dgn_train_rejects_bad_arguments_clearly() {
         assert!(err.contains(want), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
+}
+
+/// Generated `ph` datasets are prefix-consistent: the first `k` demos of an `n`-demo file are
+/// those of any larger file with the same seed. The sweep store relies on it
+/// (`dgn_rs::sweep::spec::run_key`): DGN at 50 demos of Fig. 6's 100-demo set is Fig. 3's run
+/// on the default 50.
+#[test]
+fn generated_ph_datasets_are_prefix_consistent() {
+    let (small, big) =
+        (tmp("prefix-2").with_extension("hdf5"), tmp("prefix-3").with_extension("hdf5"));
+    for (n, file) in [(2, &small), (3, &big)] {
+        let spec =
+            dgn_rs::demos::DemoSpec::new(TaskKind::Lift, n, dgn_rs::demos::DatasetStyle::Ph, 7);
+        dgn_rs::demos::generate(&spec, file, false).unwrap();
+    }
+    let a = load_demos(&small, TaskKind::Lift, None, 2).unwrap();
+    let b = load_demos(&big, TaskKind::Lift, None, 3).unwrap();
+    for k in 0..2 {
+        assert_eq!(a[k].len(), b[k].len(), "demo {k}");
+        assert!(a[k].obs == b[k].obs && a[k].actions == b[k].actions, "demo {k} differs");
+    }
+    let _ = std::fs::remove_file(&small);
+    let _ = std::fs::remove_file(&big);
 }
 
 /// The states the learners see in demos are the states the env produces: replaying a generated

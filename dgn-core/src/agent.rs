@@ -41,6 +41,23 @@ pub struct AgentStats {
     pub rft_ratio: Option<f64>,
     /// IQL's value loss.
     pub v_loss: Option<f64>,
+    /// What `diag.csv` logs of the update: IQL's own numbers, RFT's clamped BC MSE.
+    pub diag: UpdateDiag,
+}
+
+/// The per-update numbers only `diag.csv` reads ([`crate::diagnostics`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum UpdateDiag {
+    /// TD3's methods, and averages over an episode.
+    #[default]
+    None,
+    /// IQL's update, whole.
+    Iql(crate::iql::IqlStats),
+    /// RFT's BC term before its coefficients.
+    Rft {
+        /// `mean_B ‖clamp(μ(s)) − a‖²` on the BC batch.
+        bc_mse: f64,
+    },
 }
 
 impl Agent {
@@ -101,7 +118,12 @@ impl Agent {
             }
             Agent::Rft(r) => {
                 let s = r.rl_train(replay, demos, rng, &mut b.main, &mut b.bc);
-                AgentStats { update: s.update, rft_ratio: Some(s.ratio), v_loss: None }
+                AgentStats {
+                    update: s.update,
+                    rft_ratio: Some(s.ratio),
+                    v_loss: None,
+                    diag: UpdateDiag::Rft { bc_mse: s.bc_mse },
+                }
             }
             Agent::Iql(q) => {
                 b.main = replay.sample(rng, q.cfg.batch_size);
@@ -114,6 +136,7 @@ impl Agent {
                     },
                     rft_ratio: None,
                     v_loss: Some(s.v_loss),
+                    diag: UpdateDiag::Iql(s),
                 }
             }
         }

@@ -63,6 +63,11 @@ pub struct BcConfig {
     pub num_demos: usize,
     /// Evaluation episodes after each epoch (50 in `train_bc.py`).
     pub eval_episodes: usize,
+    /// Length of those evaluation episodes: `eval_episode_len` 300 (`bc/dataset.py:26,186`;
+    /// ToolHang's BC yaml sets 900), longer than the RL task horizon (200 on Lift). It decides
+    /// which epoch is `bc_best`, and so which BC policy IBRL gets. The env factory must allow it
+    /// ([`TrainConfig::env_horizon`](crate::TrainConfig::env_horizon)).
+    pub eval_horizon: usize,
     /// Which checkpoint IBRL loads.
     pub select: BcSelect,
 }
@@ -79,6 +84,7 @@ impl Default for BcConfig {
             dropout: 0.0,
             num_demos: 0,
             eval_episodes: 50,
+            eval_horizon: 300,
             select: BcSelect::Best,
         }
     }

@@ -365,6 +365,22 @@ fn default_max_consecutive_env_failures() -> u64 {
 }
 
 impl TrainConfig {
+    /// Whether the run trains a BC policy first: BC itself, and IBRL without `ibrl.bc_run`.
+    pub fn trains_bc(&self) -> bool {
+        self.algo == Algo::Bc || (self.algo == Algo::Ibrl && self.ibrl.bc_run.is_empty())
+    }
+
+    /// The longest episode the run's envs must allow: the task horizon, or BC's longer
+    /// evaluation episodes ([`BcConfig::eval_horizon`]) when the run trains BC. Training and
+    /// RL evaluation still end their episodes at `horizon`.
+    pub fn env_horizon(&self) -> usize {
+        if self.trains_bc() {
+            self.horizon.max(self.bc.eval_horizon)
+        } else {
+            self.horizon
+        }
+    }
+
     /// Parses TOML, naming the offending key on error, and [validates](Self::validate) it.
     pub fn from_toml(text: &str) -> Result<TrainConfig, String> {
         let cfg: TrainConfig = toml::from_str(text).map_err(|e| e.to_string())?;
@@ -429,9 +445,9 @@ impl TrainConfig {
         );
         need((0.0..1.0).contains(&self.actor_dropout), "actor_dropout", "in [0, 1)");
         need((0.0..1.0).contains(&self.bc.dropout), "bc.dropout", "in [0, 1)");
-        let trains_bc =
-            self.algo == Algo::Bc || (self.algo == Algo::Ibrl && self.ibrl.bc_run.is_empty());
+        let trains_bc = self.trains_bc();
         need(!trains_bc || self.bc.epochs > 0, "bc.epochs", "> 0");
+        need(!trains_bc || self.bc.eval_horizon > 0, "bc.eval_horizon", "> 0");
         need(!trains_bc || self.bc.epoch_len > 0, "bc.epoch_len", "> 0");
         need(self.bc.batch_size > 0, "bc.batch_size", "> 0");
         need(self.bc.grad_clip > 0.0, "bc.grad_clip", "> 0");
@@ -441,6 +457,8 @@ impl TrainConfig {
         need(self.iql.update_every > 0, "iql.update_every", "> 0");
         need(self.iql.expectile > 0.0 && self.iql.expectile < 1.0, "iql.expectile", "in (0, 1)");
         need(self.iql.weight_clip > 0.0, "iql.weight_clip", "> 0");
+        need(self.iql.actor_grad_clip >= 0.0, "iql.actor_grad_clip", "≥ 0 (0 = no clip)");
+        need(self.iql.log_std_min < self.iql.log_std_max, "iql.log_std_min", "< iql.log_std_max");
         need(
             self.td3.mix_rate >= 1.0 || self.demos.num > 0,
             "demos.num",

@@ -70,6 +70,14 @@ pub struct IqlConfig {
     pub log_std_min: f64,
     /// Upper clamp of the actor's log-std (`iql_agent.py:443`).
     pub log_std_max: f64,
+    /// Global gradient-norm clip of the actor step, torch's `clip_grad_norm_`; 0 = none, as the
+    /// robomimic IQL has. An opt-in remedy for Lift (docs/RESULTS.md): the fork's Adroit IQL
+    /// learner clips at 1.0 (`iql_learner.py:275`).
+    pub actor_grad_clip: f64,
+    /// Offline updates between evaluations of the actor's mean into `pretrain.csv`: after each
+    /// of the `pretrain_num_epoch` epochs of `pretrain_epoch_len` 5000 (`train_iql.py:540-545`);
+    /// 0 = none.
+    pub offline_eval_every: usize,
     /// How Q and V train: `"fused"` (the hand-written ensemble learner of [`crate::advanced::fused`]) or
     /// `"burn"` (autodiff, the reference); the Gaussian actor is always on burn.
     pub learner: Learner,
@@ -90,6 +98,8 @@ impl Default for IqlConfig {
             update_every: 1,
             log_std_min: -20.0,
             log_std_max: 2.0,
+            actor_grad_clip: 0.0,
+            offline_eval_every: 5_000,
             learner: Learner::Fused,
         }
     }
@@ -568,7 +578,10 @@ impl IqlAgent {
         let log_prob = self.actor.log_prob(obs, act);
         let loss = -(log_prob * Tensor::from_data(TensorData::new(w, [n]), &self.device)).mean();
         let loss_value = scalar(loss.clone().detach());
-        let grads = GradientsParams::from_grads(loss.backward(), &self.actor);
+        let mut grads = GradientsParams::from_grads(loss.backward(), &self.actor);
+        if self.cfg.actor_grad_clip > 0.0 {
+            crate::bc::clip_grad_norm(&self.actor, &mut grads, self.cfg.actor_grad_clip);
+        }
         let actor = std::mem::replace(&mut self.actor, self.actor_eval.clone());
         self.actor = self.actor_opt.step(self.cfg.lr, actor, grads);
         self.actor_eval = to_host(self.actor.valid(), &self.plain, &self.host);

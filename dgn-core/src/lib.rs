@@ -147,6 +147,7 @@ mod checkpoint;
 mod config;
 mod device;
 mod dgn;
+mod diagnostics;
 mod env;
 mod exploration;
 mod fused;
@@ -185,7 +186,7 @@ pub use trajectory::Trajectory;
 /// What a run reports: the rows an [`Observer`] receives, which are also the rows of the run
 /// directory's CSVs, and the tags under which they go to TensorBoard.
 pub mod report {
-    pub use crate::agent::AgentStats;
+    pub use crate::agent::{AgentStats, UpdateDiag};
     pub use crate::checkpoint::EnvFailures;
     pub use crate::dgn::RefitStats;
     pub use crate::exploration::NoiseUsed;

@@ -84,6 +84,9 @@ pub struct Rft {
 pub struct RftStats {
     pub update: UpdateStats,
     pub ratio: f64,
+    /// `mean_B ‖clamp(μ(s)) − a‖²` on the BC batch before the actor step: the BC term is
+    /// `bc_coef · ratio · bc_mse` (`diag.csv`).
+    pub bc_mse: f64,
 }
 
 impl Rft {
@@ -136,6 +139,8 @@ impl Rft {
         let mut update = self.td3.critic_updates(replay, None, rng, batch);
         *bc = demos.sample(rng, self.td3.cfg.batch_size);
         let ratio = self.ratio(bc, rng);
+        let mu = self.td3.act_mean(&bc.obs, bc.size);
+        let bc_mse = crate::td3::bc_mse_grad(&mu, &bc.actions, bc.size).0;
         let term = BcTerm {
             obs: &bc.obs,
             actions: &bc.actions,
@@ -143,7 +148,7 @@ impl Rft {
             coef: self.cfg.bc_coef * ratio,
         };
         update.actor_loss = self.td3.update_actor_with(batch, rng, Some(term));
-        RftStats { update, ratio }
+        RftStats { update, ratio, bc_mse }
     }
 }
 

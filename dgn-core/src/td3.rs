@@ -799,8 +799,11 @@ pub(crate) fn to_host<M: Module>(m: M, plain: &Device, host: &Device) -> M {
     }
 }
 
-/// `(mean_B ‖clamp(μ) − a‖², its gradient in μ)`; the clamp passes no gradient where it binds,
-/// as torch's `clamp` does.
+/// `(mean_B ‖clamp(μ) − a‖², its gradient in μ)`. Here the clamp passes no gradient where it
+/// binds; the official code's clamp is straight-through (`ibrl_utils.py:107-110`: the clamped
+/// value, the unclamped gradient). They differ only where |μ| ≥ 1 − 1e-6; μ is a tanh output,
+/// so there the straight-through gradient reaches the weights scaled by `1 − μ² ≤ 2e-6`, and
+/// by exactly 0 where f32 rounds tanh to ±1.
 pub fn bc_mse_grad(mu: &[f32], actions: &[f32], rows: usize) -> (f64, Vec<f32>) {
     let lim = ACTION_LIMIT as f32;
     let scale = 2.0 / rows as f32;

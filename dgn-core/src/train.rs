@@ -36,16 +36,19 @@ use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::Device;
 
-use crate::agent::{Agent, AgentStats, Batches};
+use crate::agent::{Agent, AgentStats, Batches, UpdateDiag};
 use crate::bc::{BcLearner, BcSelect, DemoPairs};
 use crate::checkpoint::{self, Counters, EnvFailures};
 use crate::config::{Algo, DemoCut, TrainConfig};
 use crate::device::DeviceError;
 use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
+use crate::diagnostics::{
+    gaussian_actor_stats, iql_update_stats, online_due, rft_update_stats, DiagLog,
+};
 use crate::env::{Env, EnvError};
 use crate::exploration::{Exploration, NoiseUsed};
 use crate::ibrl::IbrlChoice;
-use crate::iql::IqlAgent;
+use crate::iql::{IqlAgent, IqlStats};
 use crate::nets::{Actor, NetsConfig};
 use crate::replay::EpisodeReplay;
 use crate::rft::{Rft, RftReference};
@@ -504,6 +507,8 @@ struct Run<'a, F: EnvFactory> {
     /// IBRL's greedy evaluations, when `ibrl.greedy_eval` is on.
     greedy_csv: Option<CsvLog>,
     tb: Tb,
+    /// `diag.csv` and the demo states it probes the actor on (IQL and RFT).
+    diag: Option<(DiagLog, Vec<f32>)>,
     evals: Vec<EvalRow>,
     started: Instant,
     wall_before: f64,
@@ -579,13 +584,23 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         } else {
             None
         };
-        if latest.is_some() && cfg.algo == Algo::Rft {
+        let pretrained = matches!(cfg.algo, Algo::Rft | Algo::Iql);
+        if latest.is_some() && pretrained && out.join("pretrain.csv").is_file() {
             // Pretraining is not redone, but its gradient steps may lie past the START.
             let path = out.join("pretrain.csv");
             let text = fs::read_to_string(&path).map_err(io_err(&path))?;
             let cols = TbColumns::new("pretrain", EVAL_CSV_HEADER);
             tb.rows_since(&cols, text.lines().skip(1))?;
         }
+        let diag = match pretrained {
+            true => {
+                let path = out.join("diag.csv");
+                let log = DiagLog::open(&path, latest.is_none()).map_err(io_err(&path))?;
+                let probe = demo_buf.iter().flat_map(|d| d.obs.iter().copied()).collect();
+                Some((log, probe))
+            }
+            false => None,
+        };
         Ok(Run {
             cfg,
             factory,
@@ -606,6 +621,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             eval_csv,
             greedy_csv,
             tb,
+            diag,
             started: Instant::now(),
             wall_before: c.wall_s,
             last_ckpt: c.step,
@@ -652,13 +668,44 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                 self.warmup = WarmupPolicy::Policy(EvalPolicy::Mean(r.td3.actor_eval().clone()));
             }
             Agent::Iql(q) => {
-                let n = cfg.iql.offline_updates;
+                let (n, every) = (cfg.iql.offline_updates, cfg.iql.offline_eval_every);
+                let path = self.out.join("pretrain.csv");
+                let mut log = match every > 0 && n > 0 {
+                    true => {
+                        Some(CsvLog::open(&path, EVAL_CSV_HEADER, 0, "pretrain", &mut self.tb)?)
+                    }
+                    false => None,
+                };
+                let (diag, probe) = self.diag.as_mut().expect("IQL logs diag.csv");
+                let diag_path = diag.path().to_path_buf();
+                let mut diag_rows = |k: usize, q: &IqlAgent, s: Option<&IqlStats>| {
+                    let mut v = gaussian_actor_stats(&q.policy(), probe, q.cfg.log_std_min);
+                    v.extend(s.map(iql_update_stats).unwrap_or_default());
+                    diag.rows("offline", k as u64, 0, &v).map_err(io_err(&diag_path))
+                };
+                diag_rows(0, q, None)?;
                 for k in 0..n {
                     let mut rng = stream_rng(cfg.seed, Stream::Pretrain, k as u64);
                     let b = self.replay.sample(&mut rng, q.cfg.batch_size);
-                    q.update(&b, &mut rng);
+                    let s = q.update(&b, &mut rng);
                     if k % 500 == 499 {
                         observer.pretrain("iql", k + 1, n);
+                        diag_rows(k + 1, q, Some(&s))?;
+                    }
+                    if let Some(log) = log.as_mut().filter(|_| (k + 1) % every == 0) {
+                        // `train_iql.py:540-545`: the mean action, after each offline epoch.
+                        let policy = EvalPolicy::GaussianMean(q.policy());
+                        let (round, step) = (((k + 1) / every - 1) as u64, (k + 1) as u64);
+                        let row = eval_round(
+                            cfg,
+                            self.factory,
+                            &mut self.eval_envs,
+                            &policy,
+                            round,
+                            step,
+                        )?;
+                        log.append(&eval_csv(&row), &mut self.tb)?;
+                        observer.pretrain_eval("iql", &row);
                     }
                 }
             }
@@ -817,6 +864,27 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         }
         let mut rng = stream_rng(self.cfg.seed, Stream::Update, self.c.updates);
         let s = self.agent.update(&self.replay, &self.demo_buf, &mut rng, &mut self.batches);
+        if let Some((log, probe)) = self.diag.as_mut().filter(|_| online_due(self.c.updates)) {
+            let values = match (&self.agent, s.diag) {
+                (Agent::Iql(q), UpdateDiag::Iql(st)) => {
+                    let mut v = gaussian_actor_stats(&q.policy(), probe, q.cfg.log_std_min);
+                    v.extend(iql_update_stats(&st));
+                    v
+                }
+                (Agent::Rft(r), UpdateDiag::Rft { bc_mse }) => rft_update_stats(
+                    s.rft_ratio.unwrap_or(0.0),
+                    bc_mse,
+                    r.cfg.bc_coef,
+                    s.update.actor_loss,
+                ),
+                _ => Vec::new(),
+            };
+            // A diagnostic that cannot be written stops nothing: the run is what matters.
+            if let Err(e) = log.rows("online", self.c.updates, self.c.step, &values) {
+                eprintln!("warning: {}: {e}; diag.csv stops here", log.path().display());
+                self.diag = None;
+            }
+        }
         self.c.updates += 1;
         let (sum, n) = &mut self.ep_updates;
         sum.update.critic_loss += s.update.critic_loss;
@@ -839,6 +907,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                 },
                 rft_ratio: sum.rft_ratio.map(|r| r / k),
                 v_loss: sum.v_loss.map(|v| v / k),
+                diag: UpdateDiag::None,
             }
         });
         let row = EpisodeRow {
@@ -1064,7 +1133,7 @@ fn behaviour_cloning<F: EnvFactory>(
         let settings = EvalSettings {
             workers: crate::threads(cfg.threads),
             episodes: bc.eval_episodes,
-            horizon: cfg.horizon,
+            horizon: bc.eval_horizon,
             max_env_failures: cfg.max_consecutive_env_failures,
         };
         let step = ((epoch + 1) * bc.epoch_len) as u64;

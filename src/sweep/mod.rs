@@ -129,7 +129,12 @@ fn check_existing(sweep_dir: &Path, run: &PlannedRun) -> Result<(), String> {
     let have: toml::Table =
         toml::from_str(&text).map_err(|e| format!("{}: {e}", file.display()))?;
     let want: toml::Table = toml::from_str(&run.config).expect("manifest config is TOML");
-    let diff = config_diff(&have, &want);
+    let mut diff = config_diff(&have, &want);
+    // A stored run's key names its data by content: the same demos reached through another
+    // file (the default set, or a larger generated one) are the same run.
+    if run.key.is_some() {
+        diff.retain(|(k, _, _)| k != "demos.path");
+    }
     if diff.is_empty() {
         return Ok(());
     }
@@ -253,6 +258,7 @@ pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), St
     cfg.threads = threads;
     fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     write_state(&dir, "running", "")?;
+    record_provenance(&dir, &manifest.name, threads)?;
     eprintln!("{} (run {index} of sweep {}), {threads} thread(s)", run.dir, manifest.name);
     let mut observer = crate::train::ProgressObserver::new(false).with_task(cfg.task);
     dgn_core::tune_allocator();
@@ -263,6 +269,30 @@ pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), St
         Err(e) => write_state(&dir, "failed", e)?,
     }
     result.map(|_| ())
+}
+
+/// Appends this attempt to the run's `provenance.jsonl`: the commit of the `dgn` that trains it
+/// (with `-dirty` for uncommitted changes at build time), the sweep that started it, the host,
+/// the threads and the time. A resumed run has one line per attempt.
+fn record_provenance(dir: &Path, sweep: &str, threads: usize) -> Result<(), String> {
+    use std::io::Write as _;
+    let line = serde_json::json!({
+        "commit": crate::BUILD_COMMIT,
+        "sweep": sweep,
+        "host": hostname(),
+        "threads": threads,
+        "started_unix_s": std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0),
+    });
+    let path = dir.join("provenance.jsonl");
+    let mut f = fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    writeln!(f, "{line}").map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn write_state(dir: &Path, state: &str, error: &str) -> Result<(), String> {

@@ -48,6 +48,12 @@ pub struct Spec {
     pub datasets: BTreeMap<String, DatasetSpec>,
     #[serde(default)]
     pub slurm: SlurmSpec,
+    /// A run store shared by several specs, relative to the sweep directory
+    /// (`store = "../store_cpu"`): each run lives at `<store>/<task>/<algo>-<key>/seed<N>`,
+    /// `<key>` a hash of its resolved config, so a run two figures share is trained once and
+    /// plotted in both. Without it, runs live in the sweep directory.
+    #[serde(default)]
+    pub store: Option<String>,
 }
 
 fn default_preset() -> String {
@@ -124,6 +130,10 @@ pub struct PlannedRun {
     /// The generated dataset this run trains on, if any.
     #[serde(default)]
     pub dataset: Option<DatasetFile>,
+    /// Its [`run_key`] (hex) when the spec has a `store`: the runs of several sweeps that share
+    /// this key are one run.
+    #[serde(default)]
+    pub key: Option<String>,
 }
 
 /// A demo file a sweep generates.
@@ -186,6 +196,11 @@ impl Spec {
             }
         }
         grid_axes(&self.grid).map_err(|e| format!("[grid]: {e}"))?;
+        if let Some(store) = &self.store {
+            if store.trim().is_empty() {
+                return Err("`store` is empty: give a directory, relative to the sweep's".into());
+            }
+        }
         for (name, d) in &self.datasets {
             DatasetStyle::parse(&d.style).map_err(|e| format!("[datasets.{name}] style: {e}"))?;
             if d.n == 0 {
@@ -308,14 +323,21 @@ impl Spec {
             overrides: overrides.clone(),
         };
         let cfg = resolve_config(&req)?;
-        let mut dir = format!("{}/{name}", task.name());
-        for (k, v) in point {
-            dir += &format!("__{}={}", k, v.trim_matches('"'));
-        }
-        let dir: String = dir
-            .chars()
-            .map(|c| if safe_char(c) || c == '/' || c == '=' { c } else { '_' })
-            .collect();
+        let key = self.store.as_ref().map(|_| format!("{:016x}", run_key(&cfg, dataset.as_ref())));
+        let dir = match (&self.store, &key) {
+            (Some(store), Some(key)) => {
+                format!("{}/{}/{}-{key}", store.trim_end_matches('/'), task.name(), m.algo)
+            }
+            _ => {
+                let mut dir = format!("{}/{name}", task.name());
+                for (k, v) in point {
+                    dir += &format!("__{}={}", k, v.trim_matches('"'));
+                }
+                dir.chars()
+                    .map(|c| if safe_char(c) || c == '/' || c == '=' { c } else { '_' })
+                    .collect()
+            }
+        };
         Ok(PlannedRun {
             dir: format!("{dir}/seed{seed}"),
             task: task.name().into(),
@@ -326,6 +348,7 @@ impl Spec {
             overrides,
             config: cfg.to_toml(),
             dataset,
+            key,
         })
     }
 
@@ -359,7 +382,18 @@ impl Spec {
 
     fn dataset_file(&self, name: &str, task: TaskKind, sweep_dir: &Path) -> DatasetFile {
         let d = &self.datasets[name];
-        let path = sweep_dir.join(format!("data/{}_{name}.hdf5", task.name()));
+        // In a store, a dataset is named by what it holds, so specs that ask for the same one
+        // share its file.
+        let path = match &self.store {
+            Some(store) => sweep_dir.join(store).join(format!(
+                "data/{}_{}{}_seed{}.hdf5",
+                task.name(),
+                d.style,
+                d.n,
+                d.seed
+            )),
+            None => sweep_dir.join(format!("data/{}_{name}.hdf5", task.name())),
+        };
         DatasetFile {
             path: path.display().to_string(),
             task: task.name().into(),
@@ -368,6 +402,45 @@ impl Spec {
             seed: d.seed,
         }
     }
+}
+
+/// The store key of a run: a hash of its resolved config without `seed` (the run directory's
+/// last component) and `threads` (the executor's), with `demos.path` replaced by what the file
+/// holds. Scripted `ph` datasets are prefix-consistent (demo `k` of a generated file is the
+/// `k`-th successful episode of the same seeds whatever the file's size; `tests/train.rs`
+/// checks it), so the default 50-demo set and a generated 100-demo set with the same seed give
+/// the same key at `demos.num = 50`; an `mh` set's order depends on its size, so its size counts.
+pub fn run_key(cfg: &RunConfig, dataset: Option<&DatasetFile>) -> u64 {
+    let mut table: toml::Table = toml::from_str(&cfg.to_toml()).expect("a config is TOML");
+    table.remove("seed");
+    table.remove("threads");
+    // `hidden = 0` and `cov_hidden = 0` mean the preset's widths: key the widths the nets get,
+    // so Fig. 7's explicit `cov_hidden = 128` is Fig. 3's default run.
+    let nets = cfg.train.nets(1, 1);
+    let widths =
+        format!("actor {} critic {} bc {}", nets.actor.hidden, nets.critic.hidden, nets.bc.hidden);
+    table.insert("hidden".into(), toml::Value::String(widths));
+    table.insert("cov_hidden".into(), toml::Value::Integer(nets.cov.hidden as i64));
+    let data = match dataset {
+        Some(d) if d.style == "ph" => format!("scripted-v{V}:ph:seed{}", d.seed),
+        Some(d) => format!("scripted-v{V}:{}:n{}:seed{}", d.style, d.n, d.seed),
+        None if cfg.demos.path.is_empty() => format!("scripted-v{V}:ph:seed0"),
+        None => cfg.demos.path.clone(),
+    };
+    if let Some(toml::Value::Table(demos)) = table.get_mut("demos") {
+        demos.insert("path".into(), toml::Value::String(data));
+    }
+    let mut leaves = flatten(&table);
+    leaves.sort();
+    let text: String = leaves.iter().map(|(k, v)| format!("{k}={v}\n")).collect();
+    fnv1a(text.as_bytes())
+}
+
+const V: u32 = crate::demos::DEFAULT_DATASET_VERSION;
+
+/// FNV-1a, 64 bits: a stable hash (std's `DefaultHasher` may change between Rust releases).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// The run's config, parsed back.

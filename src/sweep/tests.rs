@@ -285,7 +285,18 @@ fn the_figure_specs_carry_the_papers_settings() {
         l.dedup();
         l
     };
-    assert_eq!(labels("fig3_cpu"), ["DGN", "RLPD", "IBRL", "RFT", "IQL"]);
+    assert_eq!(
+        labels("fig3_cpu"),
+        [
+            "DGN",
+            "RLPD",
+            "IBRL",
+            "RFT",
+            "IQL",
+            "RFT (remedy: pretrained reference)",
+            "IQL (remedy: log σ ≥ −5)"
+        ]
+    );
     assert_eq!(figure("fig3").len(), 4 * 5 * 3);
     assert_eq!(labels("fig5_cpu"), ["DGN", "DGN (global Σ)", "RLPD"]);
     assert!(figure("fig5").iter().filter(|r| r.method == "dgn_global").all(|r| spec::run_config(
@@ -323,4 +334,97 @@ fn the_figure_specs_carry_the_papers_settings() {
             assert_eq!(r.dataset.as_ref().unwrap().style, "mh");
         }
     }
+}
+
+/// Issue 23's fairness rule: in every figure spec, every method that shares a panel, BC
+/// included, learns from the same demos (count, file content, filter), unless the figure
+/// varies them (Fig. 6's `demos.num` grid, compared within each count).
+#[test]
+fn the_figure_specs_give_every_method_the_same_demos() {
+    for n in 3..=7 {
+        for stem in [format!("fig{n}"), format!("fig{n}_cpu")] {
+            let mut demos = std::collections::BTreeMap::<(String, usize), Vec<String>>::new();
+            for r in figure(&stem) {
+                let c = spec::run_config(&r).unwrap();
+                let data = match &r.dataset {
+                    // ph sets are prefix-consistent: the first N of any of them are the same.
+                    Some(d) if d.style == "ph" => format!("ph seed {}", d.seed),
+                    Some(d) => format!("{} n {} seed {}", d.style, d.n, d.seed),
+                    None => "ph seed 0".into(),
+                };
+                let what = format!("{} demos of {data} filter {:?}", c.demos.num, c.demos.filter);
+                demos.entry((r.panel.clone(), c.demos.num)).or_default().push(what.clone());
+                if c.trains_bc() {
+                    let bc = if c.bc.num_demos == 0 { c.demos.num } else { c.bc.num_demos };
+                    assert_eq!(bc, c.demos.num, "{stem} {}: BC clones {bc} demos", r.dir);
+                }
+            }
+            for ((panel, _), whats) in &demos {
+                assert!(whats.windows(2).all(|w| w[0] == w[1]), "{stem} panel {panel}: {whats:?}");
+            }
+            // Fig. 6 is the one figure that varies the count; the others use 50 throughout.
+            let counts: std::collections::BTreeSet<usize> = demos.keys().map(|k| k.1).collect();
+            let want: Vec<usize> = if n == 6 { vec![10, 50, 100] } else { vec![50] };
+            assert_eq!(counts.into_iter().collect::<Vec<_>>(), want, "{stem}");
+        }
+    }
+}
+
+/// The figure specs share one run store per scale: a run two figures name is one directory.
+#[test]
+fn figures_share_runs_through_the_store() {
+    let dirs = |stem: &str| -> std::collections::BTreeMap<String, String> {
+        figure(stem).into_iter().filter(|r| r.panel == r.task).map(|r| (r.label, r.dir)).collect()
+    };
+    let (f3, f5, f6, f7) = (dirs("fig3_cpu"), dirs("fig5_cpu"), dirs("fig6_cpu"), dirs("fig7_cpu"));
+    // The last seed's directory of each curve.
+    assert!(f3["DGN"].starts_with("../store_cpu/lift/dgn-"), "{}", f3["DGN"]);
+    assert_eq!(f3["DGN"], f5["DGN"]);
+    assert_eq!(f3["DGN"], f6["DGN, 50 demos"]);
+    assert_eq!(f3["DGN"], f7["DGN (hidden 128)"]);
+    assert_eq!(f3["RLPD"], f6["RLPD, 50 demos"]);
+    assert_eq!(f3["RLPD"], f7["RLPD"]);
+    assert_ne!(f3["DGN"], f5["DGN (global Σ)"]);
+    assert_ne!(f6["DGN, 10 demos"], f6["DGN, 100 demos"]);
+    let f4 = dirs("fig4_cpu");
+    assert_eq!(f3["IBRL"], f4["IBRL"]);
+    // Distinct runs over all five figures: Fig. 3's 21, then 3 + 12 + 12 + 6 new ones.
+    let mut all = std::collections::BTreeSet::new();
+    for n in 3..=7 {
+        all.extend(figure(&format!("fig{n}_cpu")).into_iter().map(|r| r.dir));
+    }
+    assert_eq!(all.len(), 21 + 3 + 12 + 12 + 6);
+}
+
+/// A store's run directory is keyed by config: the seed and the threads do not change the key,
+/// any other value does, and the same demos through another file are the same run.
+#[test]
+fn store_keys_follow_the_config() {
+    let text = |extra: &str| {
+        format!(
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1, 2]\nstore = \"../s\"\n{extra}"
+        )
+    };
+    let a = expand(&spec(&text("")).unwrap());
+    assert_eq!(a.len(), 2);
+    let parent = |d: &str| d.rsplit_once('/').unwrap().0.to_string();
+    assert_eq!(parent(&a[0].dir), parent(&a[1].dir));
+    assert!(a[1].dir.ends_with("/seed2") && a[0].key == a[1].key);
+    let b = expand(&spec(&text("[set]\nthreads = 1\n")).unwrap());
+    assert_eq!(a[0].dir, b[0].dir);
+    let c = expand(&spec(&text("[set]\n\"dgn.global\" = true\n")).unwrap());
+    assert_ne!(a[0].dir, c[0].dir);
+    let d = expand(
+        &spec(&text("[method.dgn]\nalgo = \"dgn\"\ndemos = \"big\"\n[datasets.big]\nn = 100\n"))
+            .unwrap(),
+    );
+    assert_eq!(a[0].dir, d[0].dir, "the first 50 of a 100-demo ph set are the default 50");
+    assert_eq!(d[0].dataset.as_ref().unwrap().path, "/sweeps/x/../s/data/lift_ph100_seed0.hdf5");
+    let e = expand(
+        &spec(&text(
+            "[method.dgn]\nalgo = \"dgn\"\ndemos = \"mh\"\n[datasets.mh]\nstyle = \"mh\"\nn = 150\n",
+        ))
+        .unwrap(),
+    );
+    assert_ne!(a[0].dir, e[0].dir);
 }
