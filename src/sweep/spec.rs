@@ -54,6 +54,11 @@ pub struct Spec {
     /// plotted in both. Without it, runs live in the sweep directory.
     #[serde(default)]
     pub store: Option<String>,
+    /// The order runs are started in: `"method"` (default: each method's seeds together) or
+    /// `"seed"` (seed 1 of every method, then seed 2, …), so a sweep cut short holds a seed
+    /// of every curve.
+    #[serde(default)]
+    pub order: Option<String>,
 }
 
 fn default_preset() -> String {
@@ -196,6 +201,9 @@ impl Spec {
             }
         }
         grid_axes(&self.grid).map_err(|e| format!("[grid]: {e}"))?;
+        if let Some(o) = self.order.as_deref().filter(|o| !matches!(*o, "method" | "seed")) {
+            return Err(format!("`order` = {o:?}: expected \"method\" or \"seed\""));
+        }
         if let Some(store) = &self.store {
             if store.trim().is_empty() {
                 return Err("`store` is empty: give a directory, relative to the sweep's".into());
@@ -275,6 +283,10 @@ impl Spec {
                     }
                 }
             }
+        }
+        if self.order.as_deref() == Some("seed") {
+            // Stable: within a seed, the task, method and grid order stays.
+            runs.sort_by_key(|r| self.seeds.iter().position(|&s| s == r.seed));
         }
         let mut dirs = std::collections::BTreeSet::new();
         for r in &runs {

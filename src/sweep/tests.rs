@@ -281,8 +281,14 @@ fn the_figure_specs_carry_the_papers_settings() {
         }
     }
     let labels = |stem: &str| -> Vec<String> {
-        let mut l: Vec<String> = figure(stem).into_iter().map(|r| r.label).collect();
-        l.dedup();
+        // Each label once, in the order of its first run (the specs start seed 1 of every
+        // curve first).
+        let mut l: Vec<String> = Vec::new();
+        for r in figure(stem) {
+            if !l.contains(&r.label) {
+                l.push(r.label);
+            }
+        }
         l
     };
     assert_eq!(
@@ -290,9 +296,9 @@ fn the_figure_specs_carry_the_papers_settings() {
         [
             "DGN",
             "RLPD",
-            "IBRL",
-            "RFT",
             "IQL",
+            "RFT",
+            "IBRL",
             "RFT (remedy: pretrained reference)",
             "IQL (remedy: log σ ≥ −5)"
         ]
@@ -427,4 +433,22 @@ fn store_keys_follow_the_config() {
         .unwrap(),
     );
     assert_ne!(a[0].dir, e[0].dir);
+}
+
+#[test]
+fn seed_order_starts_one_seed_of_every_curve_first() {
+    let text = "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\", \"rlpd\"]\nseeds = [1, 2]\n";
+    let by_method = expand(&spec(text).unwrap());
+    let by_seed = expand(&spec(&format!("{text}order = \"seed\"\n")).unwrap());
+    let names = |runs: &[PlannedRun]| runs.iter().map(|r| r.dir.clone()).collect::<Vec<_>>();
+    assert_eq!(
+        names(&by_method),
+        ["lift/dgn/seed1", "lift/dgn/seed2", "lift/rlpd/seed1", "lift/rlpd/seed2"]
+    );
+    assert_eq!(
+        names(&by_seed),
+        ["lift/dgn/seed1", "lift/rlpd/seed1", "lift/dgn/seed2", "lift/rlpd/seed2"]
+    );
+    let e = spec(&format!("{text}order = \"random\"\n")).unwrap_err();
+    assert!(e.contains("`order`") && e.contains("s.toml"), "{e}");
 }
