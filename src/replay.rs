@@ -13,6 +13,10 @@ pub struct DemoReplay {
     pub steps: usize,
     pub max_qpos_err: f64,
     pub max_obs_err: BTreeMap<String, f64>,
+    /// Every recorded observation key that was not compared at every step, and why: one our env
+    /// does not produce, or one with fewer rows than the demo has states (compared on those rows
+    /// only).
+    pub not_compared: BTreeMap<String, String>,
     pub recorded_success: bool,
     pub replayed_success: bool,
 }
@@ -53,25 +57,41 @@ pub fn replay_file(
         let g = format!("data/{name}");
         let states = start_demo(&f, &mut env, &name)?;
         let actions = f.array(&format!("{g}/actions")).map_err(|e| e.to_string())?;
-        let obs_keys: Vec<String> = f
+        let mut not_compared = BTreeMap::new();
+        let ours = env.observe();
+        let (obs_keys, foreign): (Vec<String>, Vec<String>) = f
             .members(&format!("{g}/obs"))
             .unwrap_or_default()
             .into_iter()
-            .filter(|k| env.observe().get(k).is_some())
-            .collect();
+            .partition(|k| ours.get(k).is_some());
+        for k in foreign {
+            not_compared.insert(k, format!("not an observation of dgn-rs's {task} env"));
+        }
         let obs_data: Vec<_> = obs_keys
             .iter()
             .map(|k| f.array(&format!("{g}/obs/{k}")).map_err(|e| e.to_string()))
             .collect::<Result<_, _>>()?;
+        for (k, rec) in obs_keys.iter().zip(&obs_data) {
+            if rec.rows < states.rows {
+                let why = format!(
+                    "{} rows for the demo's {} states: compared on the first {} only",
+                    rec.rows, states.rows, rec.rows
+                );
+                not_compared.insert(k.clone(), why);
+            }
+        }
         let mut max_obs_err: BTreeMap<String, f64> =
             obs_keys.iter().map(|k| (k.clone(), 0.0)).collect();
         let mut compare_obs = |env: &mut RobosuiteEnv, t: usize| -> Result<(), String> {
-            if obs_keys.is_empty() || t >= obs_data[0].rows {
+            if !obs_data.iter().any(|rec| t < rec.rows) {
                 return Ok(());
             }
             // robomimic stores obs regenerated from each state (fresh kinematics).
             let o = env.observe_fresh().map_err(|e| e.to_string())?;
             for (k, rec) in obs_keys.iter().zip(&obs_data) {
+                if t >= rec.rows {
+                    continue;
+                }
                 let ours = o.get(k).expect("key filtered above");
                 if ours.len() != rec.cols {
                     return Err(format!(
@@ -115,6 +135,7 @@ pub fn replay_file(
             steps,
             max_qpos_err,
             max_obs_err,
+            not_compared,
             recorded_success,
             replayed_success,
         });

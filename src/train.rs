@@ -224,6 +224,24 @@ pub fn run(
     .map_err(|e| e.to_string())
 }
 
+/// `iql pretraining: 5000/25000 updates (20 %), 41.3/s, eta 0:08:04`: a long phase's progress
+/// line where no bar shows (a sweep's log, Slurm, `nohup`).
+pub fn pretrain_progress(
+    phase: &str,
+    done: usize,
+    total: usize,
+    elapsed: std::time::Duration,
+) -> String {
+    let rate = done as f64 / elapsed.as_secs_f64().max(1e-9);
+    let eta =
+        std::time::Duration::from_secs_f64(total.saturating_sub(done) as f64 / rate.max(1e-9));
+    format!(
+        "{phase} pretraining: {done}/{total} updates ({:.0} %), {rate:.1}/s, eta {}",
+        100.0 * done as f64 / total.max(1) as f64,
+        clock(eta)
+    )
+}
+
 /// A progress bar over env steps with the recent training success and the last evaluation.
 pub struct ProgressObserver {
     bar: Option<indicatif::ProgressBar>,
@@ -241,6 +259,11 @@ pub struct ProgressObserver {
     videos: Option<crate::video::EvalVideos>,
     /// The run directory whose policy is kept at each checkpoint (`--keep-policies`).
     keep_policies: Option<PathBuf>,
+    /// A long phase (IQL's offline updates, RFT's pretraining, BC's epochs) seen without a
+    /// visible bar: its name, start, and when its last progress line was printed.
+    phase: Option<(String, std::time::Instant, std::time::Instant)>,
+    /// How often such a phase prints a progress line (30 s; a log file then shows it is alive).
+    pub progress_every: std::time::Duration,
 }
 
 impl ProgressObserver {
@@ -267,6 +290,8 @@ impl ProgressObserver {
             print_evals: true,
             videos: None,
             keep_policies: None,
+            phase: None,
+            progress_every: std::time::Duration::from_secs(30),
         }
     }
 
@@ -331,8 +356,21 @@ impl Observer for ProgressObserver {
     }
 
     fn pretrain(&mut self, phase: &str, done: usize, total: usize) {
-        if let Some(b) = &self.bar {
+        if let Some(b) = self.bar.as_ref().filter(|b| !b.is_hidden()) {
             b.set_message(format!("{phase} pretraining {done}/{total} updates"));
+            return;
+        }
+        let now = std::time::Instant::now();
+        let (name, start, last) = match self.phase.take() {
+            Some(p) if p.0 == phase => p,
+            // The first report of a phase: its clock starts at the previous report's updates.
+            _ => (phase.to_string(), now, now),
+        };
+        if now.duration_since(last) >= self.progress_every && done > 0 {
+            self.line(pretrain_progress(&name, done, total, now.duration_since(start)));
+            self.phase = Some((name, start, now));
+        } else {
+            self.phase = Some((name, start, last));
         }
     }
 
@@ -481,4 +519,34 @@ pub fn success_curve(evals: &[EvalRow]) -> String {
         s += &format!("{:>7}  {:>5.1}%  {bar}\n", e.step, 100.0 * e.success_rate);
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn a_long_phase_reports_rate_and_eta() {
+        let line = pretrain_progress("iql", 5000, 25_000, Duration::from_secs(100));
+        assert_eq!(line, "iql pretraining: 5000/25000 updates (20 %), 50.0/s, eta 0:06:40");
+    }
+
+    #[test]
+    fn without_a_bar_progress_lines_are_spaced() {
+        let mut o = ProgressObserver::new(false);
+        o.progress_every = Duration::from_secs(3600);
+        o.pretrain("rft", 500, 50_000);
+        o.pretrain("rft", 1000, 50_000);
+        // Within the interval: the phase keeps its first report's clock and prints nothing.
+        let (name, start, last) = o.phase.clone().unwrap();
+        assert_eq!((name.as_str(), start), ("rft", last));
+        o.progress_every = Duration::ZERO;
+        std::thread::sleep(Duration::from_millis(2));
+        o.pretrain("rft", 1500, 50_000);
+        let (_, start2, last2) = o.phase.clone().unwrap();
+        assert!(start2 == start && last2 > last, "a line was printed and the clock moved on");
+        o.pretrain("bc", 500, 1000);
+        assert_eq!(o.phase.as_ref().unwrap().0, "bc", "a new phase restarts the clock");
+    }
 }

@@ -281,3 +281,34 @@ fn non_files_and_incomplete_configs_fail_clearly() {
         assert!(err.contains("`seed`") && err.contains("`preset`"), "lists required keys: {err}");
     }
 }
+
+/// Issue 26: a recorded observation that cannot be compared at every step is named, in the
+/// table and in `--json`, never dropped silently: `obs/object` cut to 3 rows of a longer demo,
+/// and a key our env does not produce.
+#[test]
+fn replay_names_every_observation_it_could_not_compare() {
+    let base = tmp("nc_base.hdf5");
+    generate("lift", 2, "fast", &base);
+    let file = mutated(&base, "nc.hdf5", |f| {
+        let (rows, cols, v) = read(f, "data/demo_0/obs/object");
+        assert!(rows > 3);
+        replace(f, "data/demo_0/obs/object", 3, cols, |r, c| v[r * cols + c]);
+        replace(f, "data/demo_0/obs/made_up_key", rows, 2, |_, _| 0.0);
+    });
+    let v = replay_json(&file, &[]);
+    let d0 = &v["demos"][0];
+    let why = d0["not_compared"]["object"].as_str().unwrap();
+    assert!(why.starts_with("3 rows for the demo's ") && why.contains("first 3 only"), "{why}");
+    let why = d0["not_compared"]["made_up_key"].as_str().unwrap();
+    assert!(why.contains("not an observation"), "{why}");
+    // The rows it has are still compared; the other demo is untouched.
+    assert!(d0["max_obs_err"]["object"].as_f64().unwrap().is_finite(), "{d0}");
+    assert_eq!(v["demos"][1]["not_compared"], serde_json::json!({}));
+    let (code, out, err) = dgn(&["replay", file.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("obs object") && out.contains("not compared at every step: 3 rows"),
+        "{out}"
+    );
+    assert!(out.contains("obs made_up_key"), "{out}");
+}

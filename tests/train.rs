@@ -321,7 +321,7 @@ fn dgn_train_runs_each_baseline_on_lift() {
             .args(["--set", "bc.epochs=1", "--set", "bc.epoch_len=20", "--set", "bc.num_demos=2"])
             .args(["--set", "bc.eval_episodes=1", "--set", "rft.pretrain_epochs=1"])
             .args(["--set", "rft.pretrain_epoch_len=20", "--set", "iql.offline_updates=20"])
-            .args(["--set", "iql.batch_size=32"])
+            .args(["--set", "iql.batch_size=32", "--set", "iql.offline_eval_every=10"])
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
@@ -335,7 +335,25 @@ fn dgn_train_runs_each_baseline_on_lift() {
             assert_eq!(steps, ["0", "30"], "{algo}");
         }
         assert_eq!(out.join("bc/DONE").is_file(), algo == "ibrl", "{algo}");
-        assert_eq!(out.join("pretrain.csv").is_file(), algo == "rft", "{algo}");
+        assert_eq!(out.join("pretrain.csv").is_file(), matches!(algo, "rft" | "iql"), "{algo}");
+        if algo == "iql" {
+            // Offline evaluations every `iql.offline_eval_every` updates (`train_iql.py:540-545`).
+            let pre = std::fs::read_to_string(out.join("pretrain.csv")).unwrap();
+            let at: Vec<&str> = pre.lines().skip(1).map(|r| r.split(',').next().unwrap()).collect();
+            assert_eq!(at, ["10", "20"], "IQL's offline evaluations");
+        }
+        if matches!(algo, "rft" | "iql") {
+            let diag = std::fs::read_to_string(out.join("diag.csv")).unwrap();
+            assert!(diag.starts_with("phase,update,step,metric,value\n"), "{algo}");
+            let metric = if algo == "iql" { "log_std_q50_6" } else { "bc_term" };
+            // The first online update is logged, with the method's own metric.
+            let first_update: Vec<Vec<&str>> = diag
+                .lines()
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .filter(|f| f[0] == "online" && f[1] == "0")
+                .collect();
+            assert!(first_update.iter().any(|f| f[3] == metric), "{algo}: {diag}");
+        }
         std::fs::remove_dir_all(&out).unwrap();
     }
 }
@@ -381,6 +399,19 @@ fn generated_ph_datasets_are_prefix_consistent() {
     }
     let _ = std::fs::remove_file(&small);
     let _ = std::fs::remove_file(&big);
+}
+
+/// The cause of the HDF5 "unable to lock file, errno = 11" flake: HDF5 opens files without
+/// `O_CLOEXEC`, so a `dgn` child spawned by a parallel test inherited an open demo file with its
+/// lock. Our opens now mark the descriptor close-on-exec: a child sees no such descriptor.
+#[test]
+fn a_spawned_process_inherits_no_open_demo_file() {
+    let f = envs::robomimic::DemoFile::open(DEMOS).unwrap();
+    let out = Command::new("ls").args(["-l", "/proc/self/fd/"]).output().unwrap();
+    let fds = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && fds.contains("/proc/"), "{fds}");
+    assert!(!fds.contains("dgn_written_lift.hdf5"), "the child holds the demo file: {fds}");
+    drop(f);
 }
 
 /// The states the learners see in demos are the states the env produces: replaying a generated

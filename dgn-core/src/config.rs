@@ -257,7 +257,8 @@ impl TrainConfig {
         Self {
             algo: Algo::Iql,
             steps: 200_000,
-            eval_every: 10_000,
+            // Every 5000 steps, as its offline phase evaluates (`train_iql.py:540-545`).
+            eval_every: 5_000,
             warmup_episodes: 0,
             demos: DemoConfig { num: 10, ..DemoConfig::default() },
             ..Self::default()

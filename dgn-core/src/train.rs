@@ -670,7 +670,8 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             Agent::Iql(q) => {
                 let (n, every) = (cfg.iql.offline_updates, cfg.iql.offline_eval_every);
                 let path = self.out.join("pretrain.csv");
-                let mut log = match every > 0 && n > 0 {
+                // The file exists when an offline evaluation is due, as RFT's always does.
+                let mut log = match every > 0 && n >= every {
                     true => {
                         Some(CsvLog::open(&path, EVAL_CSV_HEADER, 0, "pretrain", &mut self.tb)?)
                     }

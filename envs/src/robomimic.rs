@@ -57,6 +57,7 @@ impl DemoFile {
             path: "/".into(),
             message: format!("not a readable HDF5 file: {e}"),
         })?;
+        close_on_exec(&file);
         Ok(DemoFile { path, file })
     }
 
@@ -373,6 +374,35 @@ fn read_fixed_strings(ds: &hdf5::Dataset) -> Result<Vec<String>, String> {
     Ok(v.iter().map(|s| s.as_str().trim_end_matches('\0').to_string()).collect())
 }
 
+/// Marks an open HDF5 file's descriptor close-on-exec. HDF5 opens files without `O_CLOEXEC`, so
+/// a process spawned while one is open (a test's `dgn` child, a sweep's run) inherits the
+/// descriptor and with it HDF5's `flock`: the file stays locked for as long as that child runs,
+/// and the next open of it fails with "unable to lock file, errno = 11" (the flake of
+/// `tests/train.rs::demo_states_match_the_env_states_they_were_recorded_from`). This closes the
+/// window to the instructions between HDF5's `open()` and this call. Drivers without a file
+/// descriptor are left alone.
+fn close_on_exec(file: &hdf5::File) {
+    hdf5::sync::sync(|| {
+        let mut handle: *mut std::ffi::c_void = std::ptr::null_mut();
+        // SAFETY: `file` is an open file id; for the default (sec2) driver the handle points at
+        // its `int` descriptor, which fcntl only flags. Under hdf5's global lock, as every call.
+        unsafe {
+            let ok = hdf5_sys::h5f::H5Fget_vfd_handle(
+                file.id(),
+                hdf5_sys::h5p::H5P_DEFAULT,
+                &mut handle,
+            ) >= 0;
+            if ok && !handle.is_null() {
+                let fd = *(handle as *const std::ffi::c_int);
+                let flags = libc::fcntl(fd, libc::F_GETFD);
+                if flags >= 0 {
+                    libc::fcntl(fd, libc::F_SETFD, flags | libc::FD_CLOEXEC);
+                }
+            }
+        }
+    })
+}
+
 /// Writes `set` in robomimic's layout (what `dataset_states_to_obs.py` writes and its
 /// `SequenceDataset` reads), gzip-compressed when `compress`, atomically (temp file + rename).
 pub fn write_set(
@@ -389,6 +419,7 @@ pub fn write_set(
     };
     {
         let f = hdf5::File::create(&tmp).map_err(|e| err("/", e))?;
+        close_on_exec(&f);
         let data = f.create_group("data").map_err(|e| err("data", e))?;
         let total: i64 = set.demos.iter().map(|d| d.len() as i64).sum();
         write_attr_i64(&data, "total", total).map_err(|e| err("data@total", e))?;

@@ -749,6 +749,9 @@ fn replay(
         for (k, e) in &d.max_obs_err {
             println!("      obs {k:<28} {e:.3e}");
         }
+        for (k, why) in &d.not_compared {
+            println!("      obs {k:<28} not compared at every step: {why}");
+        }
     }
     Ok(())
 }

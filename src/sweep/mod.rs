@@ -74,8 +74,7 @@ pub fn plan(
     extra: &[(String, String)],
 ) -> Result<Manifest, String> {
     fs::create_dir_all(sweep_dir).map_err(|e| format!("{}: {e}", sweep_dir.display()))?;
-    let abs = sweep_dir.canonicalize().map_err(|e| format!("{}: {e}", sweep_dir.display()))?;
-    let runs = spec.expand(&spec::spec_dir(spec_path), &abs, extra)?;
+    let runs = spec.expand(&spec::spec_dir(spec_path), extra)?;
     for run in &runs {
         check_existing(sweep_dir, run)?;
     }
@@ -95,20 +94,27 @@ pub fn plan(
 
 /// The demo files the runs read, made before any run starts (so parallel runs never race to
 /// generate the same file).
-pub fn prepare_datasets(manifest: &Manifest) -> Result<(), String> {
+pub fn prepare_datasets(sweep_dir: &Path, manifest: &Manifest) -> Result<(), String> {
     let mut done = std::collections::BTreeSet::new();
     for run in &manifest.runs {
-        let cfg = spec::run_config(run)?;
+        let cfg = spec::run_config_in(sweep_dir, run)?;
         if cfg.demos.num == 0 {
             continue;
         }
         let task = envs::TaskKind::parse(&run.task).ok_or(format!("unknown task {}", run.task))?;
         match &run.dataset {
-            Some(d) if done.insert(d.path.clone()) && !Path::new(&d.path).is_file() => {
-                eprintln!("generating {} ({} {} demos, seed {})", d.path, d.n, d.style, d.seed);
+            Some(d) if done.insert(d.path.clone()) && !sweep_dir.join(&d.path).is_file() => {
+                let path = sweep_dir.join(&d.path);
+                eprintln!(
+                    "generating {} ({} {} demos, seed {})",
+                    path.display(),
+                    d.n,
+                    d.style,
+                    d.seed
+                );
                 let style = crate::demos::DatasetStyle::parse(&d.style)?;
                 let spec = crate::demos::DemoSpec::new(task, d.n, style, d.seed);
-                crate::demos::generate_atomic(&spec, Path::new(&d.path), false)?;
+                crate::demos::generate_atomic(&spec, &path, false)?;
             }
             None if cfg.demos.path.is_empty() && done.insert(run.task.clone()) => {
                 crate::demos::default_dataset(task, true)?;
@@ -117,6 +123,36 @@ pub fn prepare_datasets(manifest: &Manifest) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Every run's demos, checked before the first run starts: each distinct (file, filter,
+/// count) is loaded once, as the run will load it, and every run that cannot get its demos is
+/// named in one error.
+pub fn check_demos(sweep_dir: &Path, manifest: &Manifest, runs: &[usize]) -> Result<(), String> {
+    let mut seen =
+        std::collections::BTreeMap::<(String, String, usize, String), Option<String>>::new();
+    let mut bad = Vec::new();
+    for &i in runs {
+        let run = &manifest.runs[i];
+        let cfg = spec::run_config_in(sweep_dir, run)?;
+        let need =
+            if cfg.trains_bc() { cfg.demos.num.max(cfg.bc.num_demos) } else { cfg.demos.num };
+        let key =
+            (cfg.demos.path.clone(), cfg.demos.filter.clone(), need, cfg.task.name().to_string());
+        let err =
+            seen.entry(key).or_insert_with(|| crate::train::demos_for(&cfg, false).err()).clone();
+        if let Some(e) = err {
+            bad.push(format!("{}: {e}", run.dir));
+        }
+    }
+    match bad.len() {
+        0 => Ok(()),
+        n => Err(format!(
+            "{n} of {} runs cannot get their demos, so none was started:\n  {}",
+            runs.len(),
+            bad.join("\n  ")
+        )),
+    }
 }
 
 /// An existing run directory must hold this run's config (bar `threads`).
@@ -131,8 +167,10 @@ fn check_existing(sweep_dir: &Path, run: &PlannedRun) -> Result<(), String> {
     let want: toml::Table = toml::from_str(&run.config).expect("manifest config is TOML");
     let mut diff = config_diff(&have, &want);
     // A stored run's key names its data by content: the same demos reached through another
-    // file (the default set, or a larger generated one) are the same run.
-    if run.key.is_some() {
+    // file (the default set, or a larger generated one) are the same run. A generated
+    // dataset's path is the manifest's (relative to the sweep), and the run directory holds it
+    // resolved from wherever the sweep was.
+    if run.key.is_some() || run.dataset.is_some() {
         diff.retain(|(k, _, _)| k != "demos.path");
     }
     if diff.is_empty() {
@@ -254,7 +292,7 @@ pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), St
         _ => {}
     }
     check_existing(sweep_dir, run)?;
-    let mut cfg = spec::run_config(run)?;
+    let mut cfg = spec::run_config_in(sweep_dir, run)?;
     cfg.threads = threads;
     fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     write_state(&dir, "running", "")?;
@@ -379,7 +417,8 @@ pub fn sweep(
         print!("{}", status::table(&status::collect(&sweep_dir)?));
         return Ok(());
     }
-    prepare_datasets(&manifest)?;
+    prepare_datasets(&sweep_dir, &manifest)?;
+    check_demos(&sweep_dir, &manifest, &todo)?;
     match exec {
         Executor::Local { jobs, threads } => {
             let jobs = jobs.max(1);
@@ -450,8 +489,7 @@ pub fn dry_run(
 ) -> Result<String, String> {
     let spec = Spec::load(spec_path)?;
     let sweep_dir = default_dir(&spec, out);
-    let abs = std::env::current_dir().map_err(|e| e.to_string())?.join(&sweep_dir);
-    let runs = spec.expand(&spec::spec_dir(spec_path), &abs, extra)?;
+    let runs = spec.expand(&spec::spec_dir(spec_path), extra)?;
     let mut s = format!("{} runs into {}\n", runs.len(), sweep_dir.display());
     for r in &runs {
         let keys: Vec<String> = r.overrides.iter().map(|(k, v)| format!("{k}={v}")).collect();

@@ -256,14 +256,13 @@ impl Spec {
         Ok(m)
     }
 
-    /// Every run, in a stable order: task, method, grid point, seed. `extra` are command-line
-    /// `--set` overrides, applied last but for the seed. `spec_dir` anchors relative config
-    /// paths; generated datasets go to `<sweep_dir>/data/` (absolute, so any working directory
-    /// finds them).
+    /// Every run, in a stable order: task, method, grid point, seed (or seed first, with
+    /// `order = "seed"`). `extra` are command-line `--set` overrides, applied last but for the
+    /// seed. `spec_dir` anchors relative config paths; generated datasets go to `data/` in the
+    /// sweep directory (or in the store), named relative to it so the sweep can be moved.
     pub fn expand(
         &self,
         spec_dir: &Path,
-        sweep_dir: &Path,
         extra: &[(String, String)],
     ) -> Result<Vec<PlannedRun>, String> {
         let mut runs = Vec::new();
@@ -277,7 +276,7 @@ impl Spec {
                 for point in grid_points(&axes) {
                     for &seed in &self.seeds {
                         let run = self
-                            .plan(kind, name, &m, algo, &point, seed, (spec_dir, sweep_dir), extra)
+                            .plan(kind, name, &m, algo, &point, seed, spec_dir, extra)
                             .map_err(|e| format!("run {task}/{name} seed {seed}: {e}"))?;
                         runs.push(run);
                     }
@@ -309,12 +308,12 @@ impl Spec {
         algo: Algo,
         point: &[(String, String)],
         seed: u64,
-        (spec_dir, sweep_dir): (&Path, &Path),
+        spec_dir: &Path,
         extra: &[(String, String)],
     ) -> Result<PlannedRun, String> {
         let mut overrides = flatten(&self.set);
         overrides.extend(flatten(&m.set));
-        let dataset = m.demos.as_ref().map(|d| self.dataset_file(d, task, sweep_dir));
+        let dataset = m.demos.as_ref().map(|d| self.dataset_file(d, task));
         if let Some(d) = &dataset {
             overrides.push(("demos.path".into(), toml::Value::String(d.path.clone()).to_string()));
         }
@@ -392,27 +391,23 @@ impl Spec {
         }
     }
 
-    fn dataset_file(&self, name: &str, task: TaskKind, sweep_dir: &Path) -> DatasetFile {
+    /// Relative to the sweep directory, so a moved sweep (or a store beside it) still finds it.
+    fn dataset_file(&self, name: &str, task: TaskKind) -> DatasetFile {
         let d = &self.datasets[name];
         // In a store, a dataset is named by what it holds, so specs that ask for the same one
         // share its file.
         let path = match &self.store {
-            Some(store) => sweep_dir.join(store).join(format!(
-                "data/{}_{}{}_seed{}.hdf5",
+            Some(store) => format!(
+                "{}/data/{}_{}{}_seed{}.hdf5",
+                store.trim_end_matches('/'),
                 task.name(),
                 d.style,
                 d.n,
                 d.seed
-            )),
-            None => sweep_dir.join(format!("data/{}_{name}.hdf5", task.name())),
+            ),
+            None => format!("data/{}_{name}.hdf5", task.name()),
         };
-        DatasetFile {
-            path: path.display().to_string(),
-            task: task.name().into(),
-            style: d.style.clone(),
-            n: d.n,
-            seed: d.seed,
-        }
+        DatasetFile { path, task: task.name().into(), style: d.style.clone(), n: d.n, seed: d.seed }
     }
 }
 
@@ -455,7 +450,19 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
 }
 
-/// The run's config, parsed back.
+/// The run's config as it trains from `sweep_dir`: a generated dataset's path is relative to
+/// the sweep directory in the manifest (older manifests hold absolute ones, which stay as
+/// they are).
+pub fn run_config_in(sweep_dir: &Path, run: &PlannedRun) -> Result<RunConfig, String> {
+    let mut cfg = run_config(run)?;
+    if let Some(d) = &run.dataset {
+        cfg.train.demos.path = sweep_dir.join(&d.path).display().to_string();
+    }
+    Ok(cfg)
+}
+
+/// The run's config, parsed back (a generated dataset's path as the manifest holds it: see
+/// [`run_config_in`]).
 pub fn run_config(run: &PlannedRun) -> Result<RunConfig, String> {
     let err = |e: String| format!("manifest entry {}: config: {e}", run.dir);
     RunConfig::from_table(toml::from_str(&run.config).map_err(|e| err(e.to_string()))?).map_err(err)

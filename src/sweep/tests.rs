@@ -19,7 +19,7 @@ fn rand_suffix() -> u64 {
 }
 
 fn expand(s: &Spec) -> Vec<PlannedRun> {
-    s.expand(Path::new("."), Path::new("/sweeps/x"), &[]).unwrap()
+    s.expand(Path::new("."), &[]).unwrap()
 }
 
 const FIG5: &str = r#"
@@ -88,7 +88,7 @@ fn command_line_sets_come_after_the_spec_and_the_seed_last() {
     let s = spec(FIG5).unwrap();
     let extra =
         vec![("steps".to_string(), "500".to_string()), ("seed".to_string(), "99".to_string())];
-    let runs = s.expand(Path::new("."), Path::new("/x"), &extra).unwrap();
+    let runs = s.expand(Path::new("."), &extra).unwrap();
     let cfg = spec::run_config(&runs[1]).unwrap();
     assert_eq!((cfg.steps, cfg.seed), (500, 2));
 }
@@ -139,13 +139,13 @@ fn a_bad_override_or_config_file_names_the_run() {
         "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[set]\nsteps = -3\n",
     )
     .unwrap();
-    let err = s.expand(Path::new("."), Path::new("/x"), &[]).unwrap_err();
+    let err = s.expand(Path::new("."), &[]).unwrap_err();
     assert!(err.starts_with("run lift/dgn seed 1: "), "{err}");
     let s = spec(
         "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"u\"]\nseeds = [1]\n[method.u]\nalgo = \"ibrl\"\nconfig = \"no/{task}_u.toml\"\n",
     )
     .unwrap();
-    let err = s.expand(Path::new("/spec"), Path::new("/x"), &[]).unwrap_err();
+    let err = s.expand(Path::new("/spec"), &[]).unwrap_err();
     assert!(err.contains("config = /spec/no/lift_u.toml: no such file"), "{err}");
 }
 
@@ -156,7 +156,7 @@ fn a_method_config_file_is_the_base_with_task_substituted() {
         "name = \"t\"\ntasks = [\"can\"]\nmethods = [\"u\"]\nseeds = [1]\n[method.u]\nalgo = \"ibrl\"\nconfig = \"configs/variants/{task}_ibrl_underfit_cpu.toml\"\n",
     )
     .unwrap();
-    let runs = s.expand(&root, Path::new("/x"), &[]).unwrap();
+    let runs = s.expand(&root, &[]).unwrap();
     let cfg = spec::run_config(&runs[0]).unwrap();
     assert_eq!((cfg.task, cfg.bc.epochs), (envs::TaskKind::Can, 2));
 }
@@ -169,11 +169,12 @@ fn datasets_live_in_the_sweep_directory() {
     .unwrap();
     let runs = expand(&s);
     let d = runs[0].dataset.as_ref().unwrap();
-    assert_eq!((d.path.as_str(), d.style.as_str(), d.n), ("/sweeps/x/data/lift_mh.hdf5", "mh", 30));
-    let cfg = spec::run_config(&runs[0]).unwrap();
+    // Relative to the sweep directory in the manifest, so a moved sweep finds its data.
+    assert_eq!((d.path.as_str(), d.style.as_str(), d.n), ("data/lift_mh.hdf5", "mh", 30));
+    let cfg = spec::run_config_in(Path::new("/moved/x"), &runs[0]).unwrap();
     assert_eq!(
         (cfg.demos.path.as_str(), cfg.demos.filter.as_str()),
-        ("/sweeps/x/data/lift_mh.hdf5", "worse")
+        ("/moved/x/data/lift_mh.hdf5", "worse")
     );
     assert_eq!(runs[0].panel, "lift (mh worse)");
     let bad = "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"m\"]\nseeds = [1]\n[method.m]\nalgo = \"dgn\"\ndemos = \"nope\"\n";
@@ -261,7 +262,7 @@ fn run_state_reads_the_run_directory() {
 fn figure(stem: &str) -> Vec<PlannedRun> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("experiments/{stem}.toml"));
     let s = Spec::load(&path).unwrap();
-    s.expand(&spec::spec_dir(&path), Path::new("/sweeps/f"), &[]).unwrap()
+    s.expand(&spec::spec_dir(&path), &[]).unwrap()
 }
 
 #[test]
@@ -425,7 +426,7 @@ fn store_keys_follow_the_config() {
             .unwrap(),
     );
     assert_eq!(a[0].dir, d[0].dir, "the first 50 of a 100-demo ph set are the default 50");
-    assert_eq!(d[0].dataset.as_ref().unwrap().path, "/sweeps/x/../s/data/lift_ph100_seed0.hdf5");
+    assert_eq!(d[0].dataset.as_ref().unwrap().path, "../s/data/lift_ph100_seed0.hdf5");
     let e = expand(
         &spec(&text(
             "[method.dgn]\nalgo = \"dgn\"\ndemos = \"mh\"\n[datasets.mh]\nstyle = \"mh\"\nn = 150\n",
@@ -451,4 +452,36 @@ fn seed_order_starts_one_seed_of_every_curve_first() {
     );
     let e = spec(&format!("{text}order = \"random\"\n")).unwrap_err();
     assert!(e.contains("`order`") && e.contains("s.toml"), "{e}");
+}
+
+/// Issue 26: a sweep checks every run's demos before it starts any: a run asking for more
+/// demos than its file holds is named, with the file and the counts.
+#[test]
+fn runs_that_cannot_get_their_demos_stop_the_sweep_before_it_starts() {
+    let demos = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/robomimic/dgn_written_lift.hdf5");
+    let text = format!(
+        "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\", \"rlpd\"]\nseeds = [1]\n\
+         [set]\n\"demos.path\" = {:?}\n[method.dgn]\nalgo = \"dgn\"\nset = {{ \"demos.num\" = 50 }}\n\
+         [method.rlpd]\nalgo = \"rlpd\"\nset = {{ \"demos.num\" = 2 }}\n",
+        demos.display().to_string()
+    );
+    let runs = expand(&spec(&text).unwrap());
+    let m = Manifest {
+        format: MANIFEST_FORMAT,
+        name: "t".into(),
+        spec: "s.toml".into(),
+        description: String::new(),
+        runs,
+    };
+    let e = check_demos(Path::new("/sweeps/x"), &m, &[0, 1]).unwrap_err();
+    assert!(e.starts_with("1 of 2 runs cannot get their demos"), "{e}");
+    assert!(
+        e.contains("lift/dgn/seed1")
+            && e.contains("asked for 50 demos")
+            && e.contains("dgn_written_lift.hdf5"),
+        "{e}"
+    );
+    assert!(!e.contains("lift/rlpd/seed1"), "{e}");
+    check_demos(Path::new("/sweeps/x"), &m, &[1]).unwrap();
 }
