@@ -58,7 +58,9 @@ pub fn replay_file(
         let states = start_demo(&f, &mut env, &name)?;
         let actions = f.array(&format!("{g}/actions")).map_err(|e| e.to_string())?;
         let mut not_compared = BTreeMap::new();
-        let ours = env.observe();
+        // robomimic's key set (`object` is robosuite's `object-state`), as `dgn demos` writes it
+        // and robomimic's `dataset_states_to_obs.py` does.
+        let ours = env.observe_robomimic().map_err(|e| e.to_string())?;
         let (obs_keys, foreign): (Vec<String>, Vec<String>) = f
             .members(&format!("{g}/obs"))
             .unwrap_or_default()
@@ -86,8 +88,8 @@ pub fn replay_file(
             if !obs_data.iter().any(|rec| t < rec.rows) {
                 return Ok(());
             }
-            // robomimic stores obs regenerated from each state (fresh kinematics).
-            let o = env.observe_fresh().map_err(|e| e.to_string())?;
+            // robomimic stores obs regenerated from each state (fresh kinematics), under its keys.
+            let o = env.observe_robomimic().map_err(|e| e.to_string())?;
             for (k, rec) in obs_keys.iter().zip(&obs_data) {
                 if t >= rec.rows {
                     continue;

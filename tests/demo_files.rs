@@ -293,7 +293,8 @@ fn replay_names_every_observation_it_could_not_compare() {
         let (rows, cols, v) = read(f, "data/demo_0/obs/object");
         assert!(rows > 3);
         replace(f, "data/demo_0/obs/object", 3, cols, |r, c| v[r * cols + c]);
-        replace(f, "data/demo_0/obs/made_up_key", rows, 2, |_, _| 0.0);
+        let extra = f.new_dataset::<f64>().shape([rows, 2]).create("data/demo_0/obs/made_up_key");
+        extra.unwrap().write_raw(&vec![0.0; rows * 2]).unwrap();
     });
     let v = replay_json(&file, &[]);
     let d0 = &v["demos"][0];
