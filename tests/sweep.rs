@@ -231,3 +231,86 @@ fn a_slurm_sweep_equals_the_local_one() {
     assert!(err.contains("(0 to run, 4 done") && !err.contains("submitted"), "{err}");
     fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 26 §4: malformed sweep specs and `dgn plot` inputs, one per row: each exits 1 without
+/// a panic and names the file and what in it is wrong.
+#[test]
+fn malformed_specs_and_plot_inputs_fail_clearly() {
+    let dir = scratch("malformed");
+    let head = "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"m\"]\nseeds = [1]\n";
+    let specs: &[(&str, String, &[&str])] = &[
+        ("bad TOML", "name = \"t\"\ntasks = [\"lift\"\n".into(), &["unclosed array"]),
+        (
+            "a wrong type",
+            "name = \"t\"\ntasks = \"lift\"\nmethods = [\"dgn\"]\nseeds = [1]\n".into(),
+            &["tasks = \"lift\"", "expected a sequence"],
+        ),
+        (
+            "a grid over an unknown key",
+            format!("{head}[method.m]\nalgo = \"dgn\"\n[grid]\n\"nope.key\" = [1, 2]\n"),
+            &["unknown field `nope`"],
+        ),
+        (
+            "a dataset with n = 0",
+            format!("{head}[method.m]\nalgo = \"dgn\"\ndemos = \"d\"\n[datasets.d]\nn = 0\n"),
+            &["[datasets.d] n must be > 0"],
+        ),
+        (
+            "a config path that does not exist",
+            format!("{head}[method.m]\nalgo = \"dgn\"\nconfig = \"nope/{{task}}.toml\"\n"),
+            &["config = ", "nope/lift.toml: no such file"],
+        ),
+    ];
+    for (i, (what, text, wants)) in specs.iter().enumerate() {
+        let file = dir.join(format!("spec{i}.toml"));
+        fs::write(&file, text).unwrap();
+        let out_dir = dir.join(format!("out{i}"));
+        let local = vec!["sweep", s(&file), "--local", "--out", s(&out_dir)];
+        for args in [vec!["sweep", s(&file), "--dry-run"], local] {
+            let (code, out, err) = dgn(&args);
+            let all = format!("{out}{err}");
+            assert_eq!(code, 1, "{what}: {all}");
+            assert!(!all.contains("panicked"), "{what}: {all}");
+            assert!(err.contains(&format!("spec{i}.toml")), "{what}: must name the spec: {err}");
+            for w in *wants {
+                assert!(err.contains(w), "{what}: must say {w:?}: {err}");
+            }
+        }
+    }
+    // `dgn plot`: a run with a truncated row, one with a non-numeric cell, one without the
+    // metric's column, and a sweep without runs.
+    let header = "step,success_rate,mean_return,episodes,mean_length,env_errors\n";
+    let runs: &[(&str, String, &str)] = &[
+        (
+            "truncated",
+            format!("{header}0,0.1,0.1,50,100,0\n25\n2500,0.2,0.2,50,90,0\n"),
+            "eval.csv:3: expected 6 comma-separated fields, found 1",
+        ),
+        (
+            "non-numeric",
+            format!("{header}0,abc,0.1,50,100,0\n"),
+            "eval.csv:2: expected a number, found \"abc\"",
+        ),
+        ("no-metric", "step,foo\n0,1\n".into(), "eval.csv: no column \"success_rate\""),
+    ];
+    for (name, csv, want) in runs {
+        let run = dir.join(name);
+        fs::create_dir_all(&run).unwrap();
+        fs::write(run.join("config.toml"), "task = \"lift\"\nalgo = \"dgn\"\nseed = 1\n").unwrap();
+        fs::write(run.join("eval.csv"), csv).unwrap();
+        let (code, out, err) = dgn(&["plot", s(&run), "-o", s(&dir.join(format!("{name}.png")))]);
+        assert_eq!(code, 1, "{name}: {out}{err}");
+        assert!(
+            !err.contains("panicked") && err.contains(*name) && err.contains(want),
+            "{name}: {err}"
+        );
+    }
+    let empty = dir.join("empty-sweep");
+    fs::create_dir_all(&empty).unwrap();
+    fs::write(empty.join("manifest.json"), r#"{"format":1,"name":"e","spec":"s","runs":[]}"#)
+        .unwrap();
+    let (code, _, err) = dgn(&["plot", s(&empty), "-o", s(&dir.join("e.png"))]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("empty-sweep") && err.contains("no runs with eval.csv"), "{err}");
+    fs::remove_dir_all(&dir).unwrap();
+}

@@ -74,7 +74,9 @@ pub fn plan(
     extra: &[(String, String)],
 ) -> Result<Manifest, String> {
     fs::create_dir_all(sweep_dir).map_err(|e| format!("{}: {e}", sweep_dir.display()))?;
-    let runs = spec.expand(&spec::spec_dir(spec_path), extra)?;
+    let runs = spec
+        .expand(&spec::spec_dir(spec_path), extra)
+        .map_err(|e| format!("{}: {e}", spec_path.display()))?;
     for run in &runs {
         check_existing(sweep_dir, run)?;
     }
@@ -489,7 +491,9 @@ pub fn dry_run(
 ) -> Result<String, String> {
     let spec = Spec::load(spec_path)?;
     let sweep_dir = default_dir(&spec, out);
-    let runs = spec.expand(&spec::spec_dir(spec_path), extra)?;
+    let runs = spec
+        .expand(&spec::spec_dir(spec_path), extra)
+        .map_err(|e| format!("{}: {e}", spec_path.display()))?;
     let mut s = format!("{} runs into {}\n", runs.len(), sweep_dir.display());
     for r in &runs {
         let keys: Vec<String> = r.overrides.iter().map(|(k, v)| format!("{k}={v}")).collect();
