@@ -353,7 +353,7 @@ impl Spec {
             dir: format!("{dir}/seed{seed}"),
             task: task.name().into(),
             method: name.into(),
-            label: self.label_for(name, m, task, point),
+            label: self.label_for(name, m, task, point)?,
             panel: m.panel.as_deref().unwrap_or("{task}").replace("{task}", task.name()),
             seed,
             overrides,
@@ -369,17 +369,36 @@ impl Spec {
         m: &MethodSpec,
         task: TaskKind,
         point: &[(String, String)],
-    ) -> String {
-        let base = m.label.clone().unwrap_or_else(|| default_label(name));
-        match &self.label {
-            Some(t) => {
-                let mut s = t
-                    .replace("{label}", &base)
-                    .replace("{method}", name)
-                    .replace("{task}", task.name());
-                for (k, v) in point {
-                    s = s.replace(&format!("{{{k}}}"), v.trim_matches('"'));
+    ) -> Result<String, String> {
+        let fill = |t: &str| {
+            let mut s = t.replace("{method}", name).replace("{task}", task.name());
+            for (k, v) in point {
+                s = s.replace(&format!("{{{k}}}"), v.trim_matches('"'));
+            }
+            s
+        };
+        // A method's own label is a template too; one that names no grid key of this method
+        // is an error, not a curve labelled `{cov_hidden}`.
+        let templated = m.label.as_deref().is_some_and(|l| l.contains('{'));
+        let base = match &m.label {
+            Some(l) => {
+                let s = fill(l);
+                if let Some(at) = s.find('{') {
+                    let key = s[at..].split('}').next().unwrap_or("").trim_start_matches('{');
+                    let keys: Vec<&str> = point.iter().map(|(k, _)| k.as_str()).collect();
+                    return Err(format!(
+                        "[method.{name}] label = {l:?}: {{{key}}} is not {{task}}, {{method}} or \
+                         one of this method's grid keys ({})",
+                        if keys.is_empty() { "it has none".to_string() } else { keys.join(", ") }
+                    ));
                 }
+                s
+            }
+            None => default_label(name),
+        };
+        Ok(match &self.label {
+            Some(t) => {
+                let s = fill(&t.replace("{label}", &base));
                 // A method without the template's grid keys (Fig. 7's RLPD) keeps its own label.
                 if s.contains('{') {
                     base
@@ -387,8 +406,9 @@ impl Spec {
                     s
                 }
             }
+            None if templated => base,
             None => point.iter().fold(base, |s, (k, v)| format!("{s} {k}={}", v.trim_matches('"'))),
-        }
+        })
     }
 
     /// Relative to the sweep directory, so a moved sweep (or a store beside it) still finds it.

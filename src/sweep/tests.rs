@@ -485,3 +485,27 @@ fn runs_that_cannot_get_their_demos_stop_the_sweep_before_it_starts() {
     assert!(!e.contains("lift/rlpd/seed1"), "{e}");
     check_demos(Path::new("/sweeps/x"), &m, &[1]).unwrap();
 }
+
+/// Issue 25: a method's own label expands `{task}`, `{method}` and its grid keys; a key it does
+/// not have is an error naming the method and the key, not a literal `{cov_hidden}` curve.
+#[test]
+fn method_labels_are_templates_and_unknown_keys_are_errors() {
+    let text = |label: &str| {
+        format!(
+            "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"m\"]\nseeds = [1]\n[method.m]\nalgo = \"dgn\"\nlabel = {label:?}\ngrid = {{ cov_hidden = [64, 256] }}\n"
+        )
+    };
+    let runs = expand(&spec(&text("DGN {cov_hidden} on {task}")).unwrap());
+    let labels: Vec<&str> = runs.iter().map(|r| r.label.as_str()).collect();
+    assert_eq!(labels, ["DGN 64 on lift", "DGN 256 on lift"]);
+    let s = spec(&text("DGN {hidden}")).unwrap();
+    let e = s.expand(Path::new("."), &[]).unwrap_err();
+    assert!(
+        e.contains("[method.m] label = \"DGN {hidden}\"") && e.contains("{hidden} is not"),
+        "{e}"
+    );
+    assert!(e.contains("cov_hidden"), "names the keys it has: {e}");
+    // Without a template the grid keys are appended, as before.
+    let runs = expand(&spec(&text("DGN")).unwrap());
+    assert_eq!(runs[0].label, "DGN cov_hidden=64");
+}
