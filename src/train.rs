@@ -195,10 +195,18 @@ pub fn demos_for(cfg: &RunConfig, progress: bool) -> Result<Vec<dgn_core::Trajec
         PathBuf::from(&cfg.demos.path)
     };
     let filter = (!cfg.demos.filter.is_empty()).then_some(cfg.demos.filter.as_str());
-    // BC may clone a different number of demos than the RL phase uses (IBRL on ToolHang: 200
-    // for BC, 50 for RL); the first max(…) are loaded and each phase takes its own prefix.
-    let n = if cfg.trains_bc() { cfg.demos.num.max(cfg.bc.num_demos) } else { cfg.demos.num };
-    load_demos(&path, task, filter, n)
+    load_demos(&path, task, filter, demo_count(cfg))
+}
+
+/// How many demos a run loads: BC may clone a different number than the RL phase uses (IBRL on
+/// ToolHang: 200 for BC, 50 for RL), so the first max(…) are loaded and each phase takes its
+/// own prefix.
+pub fn demo_count(cfg: &RunConfig) -> usize {
+    if cfg.trains_bc() {
+        cfg.demos.num.max(cfg.bc.num_demos)
+    } else {
+        cfg.demos.num
+    }
 }
 
 /// Runs `cfg` into `out` (or continues it with `resume`); the run directory's `config.toml` is

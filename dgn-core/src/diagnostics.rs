@@ -20,7 +20,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
-use crate::iql::IqlStats;
+use crate::iql::{IqlAgent, IqlStats};
 use crate::nets::GaussianActor;
 use crate::tensors::{host, matrix};
 
@@ -111,6 +111,14 @@ pub fn gaussian_actor_stats(
         out.push((format!("mu_saturated_{d}"), saturated));
     }
     out
+}
+
+/// IQL's row set: its actor on the probe states, and the update's own numbers when there was
+/// one (offline update 0 is logged before any).
+pub fn iql_values(q: &IqlAgent, probe: &[f32], update: Option<&IqlStats>) -> Vec<(String, f64)> {
+    let mut v = gaussian_actor_stats(&q.policy(), probe, q.cfg.log_std_min);
+    v.extend(update.map(iql_update_stats).unwrap_or_default());
+    v
 }
 
 /// An IQL update's own numbers.

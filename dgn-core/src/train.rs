@@ -42,9 +42,7 @@ use crate::checkpoint::{self, Counters, EnvFailures};
 use crate::config::{Algo, DemoCut, TrainConfig};
 use crate::device::DeviceError;
 use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
-use crate::diagnostics::{
-    gaussian_actor_stats, iql_update_stats, online_due, rft_update_stats, DiagLog,
-};
+use crate::diagnostics::{iql_values, online_due, rft_update_stats, DiagLog};
 use crate::env::{Env, EnvError};
 use crate::exploration::{Exploration, NoiseUsed};
 use crate::ibrl::IbrlChoice;
@@ -680,8 +678,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                 let (diag, probe) = self.diag.as_mut().expect("IQL logs diag.csv");
                 let diag_path = diag.path().to_path_buf();
                 let mut diag_rows = |k: usize, q: &IqlAgent, s: Option<&IqlStats>| {
-                    let mut v = gaussian_actor_stats(&q.policy(), probe, q.cfg.log_std_min);
-                    v.extend(s.map(iql_update_stats).unwrap_or_default());
+                    let v = iql_values(q, probe, s);
                     diag.rows("offline", k as u64, 0, &v).map_err(io_err(&diag_path))
                 };
                 diag_rows(0, q, None)?;
@@ -867,11 +864,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let s = self.agent.update(&self.replay, &self.demo_buf, &mut rng, &mut self.batches);
         if let Some((log, probe)) = self.diag.as_mut().filter(|_| online_due(self.c.updates)) {
             let values = match (&self.agent, s.diag) {
-                (Agent::Iql(q), UpdateDiag::Iql(st)) => {
-                    let mut v = gaussian_actor_stats(&q.policy(), probe, q.cfg.log_std_min);
-                    v.extend(iql_update_stats(&st));
-                    v
-                }
+                (Agent::Iql(q), UpdateDiag::Iql(st)) => iql_values(q, probe, Some(&st)),
                 (Agent::Rft(r), UpdateDiag::Rft { bc_mse }) => rft_update_stats(
                     s.rft_ratio.unwrap_or(0.0),
                     bc_mse,

@@ -105,8 +105,9 @@ pub fn prepare_datasets(sweep_dir: &Path, manifest: &Manifest) -> Result<(), Str
         }
         let task = envs::TaskKind::parse(&run.task).ok_or(format!("unknown task {}", run.task))?;
         match &run.dataset {
-            Some(d) if done.insert(d.path.clone()) && !sweep_dir.join(&d.path).is_file() => {
-                let path = sweep_dir.join(&d.path);
+            // `cfg.demos.path` is the dataset's path resolved in `sweep_dir`.
+            Some(d) if done.insert(d.path.clone()) && !Path::new(&cfg.demos.path).is_file() => {
+                let path = Path::new(&cfg.demos.path);
                 eprintln!(
                     "generating {} ({} {} demos, seed {})",
                     path.display(),
@@ -116,7 +117,7 @@ pub fn prepare_datasets(sweep_dir: &Path, manifest: &Manifest) -> Result<(), Str
                 );
                 let style = crate::demos::DatasetStyle::parse(&d.style)?;
                 let spec = crate::demos::DemoSpec::new(task, d.n, style, d.seed);
-                crate::demos::generate_atomic(&spec, &path, false)?;
+                crate::demos::generate_atomic(&spec, path, false)?;
             }
             None if cfg.demos.path.is_empty() && done.insert(run.task.clone()) => {
                 crate::demos::default_dataset(task, true)?;
@@ -137,8 +138,7 @@ pub fn check_demos(sweep_dir: &Path, manifest: &Manifest, runs: &[usize]) -> Res
     for &i in runs {
         let run = &manifest.runs[i];
         let cfg = spec::run_config_in(sweep_dir, run)?;
-        let need =
-            if cfg.trains_bc() { cfg.demos.num.max(cfg.bc.num_demos) } else { cfg.demos.num };
+        let need = crate::train::demo_count(&cfg);
         let key =
             (cfg.demos.path.clone(), cfg.demos.filter.clone(), need, cfg.task.name().to_string());
         let err =
