@@ -107,9 +107,10 @@ impl Rft {
         self.td3.pretrain_actor_step(&b.obs, &b.actions, b.size)
     }
 
-    /// The ratio on demo batch `bc`: draws one critic pair for the reference's actions and a
+    /// The ratio on demo batch `bc`, given the actor's mean actions `a_cur` on it (`rl_train`
+    /// needs them for the BC MSE too): draws one critic pair for the reference's actions and a
     /// second for the actor's (two `forward_k` calls, `q_agent.py:556-583`).
-    pub fn ratio(&mut self, bc: &Batch, rng: &mut impl Rng) -> f64 {
+    pub fn ratio(&mut self, bc: &Batch, a_cur: &[f32], rng: &mut impl Rng) -> f64 {
         if !self.cfg.dynamic_ratio {
             return 1.0;
         }
@@ -117,12 +118,11 @@ impl Rft {
         let (od, _) = self.reference.dims();
         let a_ref =
             host(self.reference.forward(matrix(&bc.obs, n, od, &crate::device::host_device())));
-        let a_cur = self.td3.act_mean(&bc.obs, n);
         let (m, k) = (self.td3.critic.members(), self.td3.cfg.target_subset);
         let p1 = choose_subset(rng, m, k);
         let q_ref = self.td3.min_q(Params::Online, &p1, &bc.obs, &a_ref, n);
         let p2 = choose_subset(rng, m, k);
-        let q_cur = self.td3.min_q(Params::Online, &p2, &bc.obs, &a_cur, n);
+        let q_cur = self.td3.min_q(Params::Online, &p2, &bc.obs, a_cur, n);
         dynamic_ratio(&q_ref, &q_cur)
     }
 
@@ -138,8 +138,9 @@ impl Rft {
     ) -> RftStats {
         let mut update = self.td3.critic_updates(replay, None, rng, batch);
         *bc = demos.sample(rng, self.td3.cfg.batch_size);
-        let ratio = self.ratio(bc, rng);
+        // One forward of the actor on the BC batch serves the ratio and the logged BC MSE.
         let mu = self.td3.act_mean(&bc.obs, bc.size);
+        let ratio = self.ratio(bc, &mu, rng);
         let bc_mse = crate::td3::bc_mse_grad(&mu, &bc.actions, bc.size).0;
         let term = BcTerm {
             obs: &bc.obs,
@@ -204,7 +205,8 @@ mod tests {
             a.pretrain_step(&b);
         }
         let bc = demos.sample(&mut stream_rng(2, Stream::Update, 0), 32);
-        let r = a.ratio(&bc, &mut stream_rng(3, Stream::Update, 0));
+        let mu = a.td3.act_mean(&bc.obs, bc.size);
+        let r = a.ratio(&bc, &mu, &mut stream_rng(3, Stream::Update, 0));
         let mut rng = stream_rng(3, Stream::Update, 0);
         let plain = Device::flex();
         let q = a.td3.critic_online();
