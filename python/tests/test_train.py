@@ -1,0 +1,91 @@
+"""`dgn_rs.train` runs `dgn train`'s loop: the same config gives the same CSVs and policy."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import dgn_rs
+from conftest import FIXTURES, ROOT, dgn
+
+DEMOS = FIXTURES / "robomimic" / "dgn_written_lift.hdf5"
+
+# The Rust suite's tiny real Lift run (tests/train.rs): small nets and budget, two fixture demos.
+SETS = {
+    "warmup_episodes": 1,
+    "hidden": 32,
+    "td3.batch_size": 32,
+    "horizon": 30,
+    "dgn.update_every": 30,
+}
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("train")
+    args = ["train", "--task", "lift", "--algo", "dgn", "--preset", "cpu", "--seed", "2"]
+    args += ["--steps", "60", "--eval-every", "30", "--eval-episodes", "2", "--threads", "1"]
+    args += ["--demos", DEMOS, "--num-demos", "2", "--quiet", "--out", d / "cli"]
+    for k, v in SETS.items():
+        args += ["--set", f"{k}={v}"]
+    dgn(*args)
+    config = {
+        "task": "lift", "algo": "dgn", "preset": "cpu", "seed": 2, "steps": 60,
+        "eval_every": 30, "eval_episodes": 2, "threads": 1,
+        "demos": {"path": str(DEMOS), "num": 2},
+    }
+    # Nested and dotted keys, and keyword overrides, all reach the config.
+    policy = dgn_rs.train(config, d / "py", quiet=True, **{"dgn": {"update_every": 30}},
+                          **{k: v for k, v in SETS.items() if k != "dgn.update_every"})
+    return d / "cli", d / "py", policy
+
+
+def test_train_writes_the_same_eval_csv_and_config_as_dgn_train(runs):
+    cli, py, _ = runs
+    a, b = _rows(cli / "eval.csv"), _rows(py / "eval.csv")
+    assert [r["step"] for r in a] == ["0", "30", "60"]
+    assert list(a[0]) == list(b[0]) and "success_rate" in a[0]
+    assert a == b  # every column: eval.csv has no wall-clock one
+    assert (cli / "config.toml").read_text() == (py / "config.toml").read_text()
+    ta, tb = _rows(cli / "train.csv"), _rows(py / "train.csv")
+    assert len(ta) == len(tb) == 2
+    wall = [k for k in ta[0] if "wall" in k or "time" in k]
+    assert wall, list(ta[0])
+    for ra, rb in zip(ta, tb):
+        assert {k: v for k, v in ra.items() if k not in wall} == {k: v for k, v in rb.items() if k not in wall}
+    assert (py / "DONE").exists()
+
+
+def test_the_returned_policy_is_the_runs_and_acts_deterministically(runs):
+    cli, py, policy = runs
+    assert (policy.obs_dim, policy.action_dim) == (57, 7)
+    loaded, theirs = dgn_rs.Policy.load(py), dgn_rs.Policy.load(cli)
+    env = dgn_rs.make("Lift", horizon=30)
+    stack = dgn_rs.PolicyState("Lift")
+    obs, _ = env.reset(seed=0)
+    states = [stack.reset(obs)]
+    for _ in range(5):
+        a = policy.act(states[-1])
+        assert a.shape == (7,) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
+        assert a.tobytes() == policy.act(states[-1]).tobytes()
+        assert a.tobytes() == loaded.act(states[-1]).tobytes() == theirs.act(states[-1]).tobytes()
+        obs, *_ = env.step(a)
+        states.append(stack.push(obs))
+    batch = policy.act(np.stack(states))
+    assert batch.shape == (6, 7)
+    assert batch.tobytes() == np.stack([policy.act(s) for s in states]).tobytes()
+    with pytest.raises(ValueError, match=r"expected shape \(57,\) or \(batch, 57\)"):
+        policy.act(np.zeros(10))
+    with pytest.raises(ValueError, match="finite"):
+        policy.act(np.full(57, np.nan))
+
+
+def test_a_finished_run_directory_is_refused(runs):
+    _, py, _ = runs
+    with pytest.raises(ValueError, match="already holds a run"):
+        dgn_rs.train({"steps": 60}, py)
