@@ -302,6 +302,28 @@ fn dgn_train_runs_lift_end_to_end() {
     let resumed = dgn().args(["train", "--quiet", "--resume"]).arg(&out).output().unwrap();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert_eq!(std::fs::read_to_string(out.join("eval.csv")).unwrap(), eval);
+
+    // A flipped byte in its one checkpoint: --resume exits 1 naming the checkpoint and the
+    // file, with nothing trained; a flipped byte in the policy is refused by name too.
+    let latest = std::fs::read_to_string(out.join("checkpoints/LATEST")).unwrap();
+    let flip = |file: &Path| {
+        let mut b = std::fs::read(file).unwrap();
+        let mid = b.len() / 2;
+        b[mid] ^= 0x01;
+        std::fs::write(file, b).unwrap();
+    };
+    flip(&out.join("checkpoints").join(latest.trim()).join("nets.bpk"));
+    let o = dgn().args(["train", "--quiet", "--resume"]).arg(&out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let want = format!("checkpoint {} is damaged: nets.bpk: CRC-32", latest.trim());
+    assert!(stderr.contains("no intact checkpoint") && stderr.contains(&want), "{stderr}");
+    assert_eq!(std::fs::read_to_string(out.join("eval.csv")).unwrap(), eval);
+    flip(&out.join("policy/actor.bpk"));
+    let Err(e) = dgn_core::Policy::load(&out) else { panic!("a corrupt policy is refused") };
+    let e = e.to_string();
+    assert!(e.contains("policy") && e.contains("actor.bpk: CRC-32"), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -1,7 +1,9 @@
 //! Checkpoints of a run: `checkpoints/step-<S>/` holds the agent's nets, targets and optimiser
-//! states, DGN's covariance net, the replay and the counters; `checkpoints/LATEST` names the
-//! newest. Written in a temporary directory and renamed into place, so a kill at any moment
-//! leaves the previous checkpoint intact.
+//! states, DGN's covariance net, the replay and the counters, and a `manifest.json` of their
+//! sizes and checksums; `checkpoints/LATEST` names the newest. Written in a temporary directory
+//! and renamed into place, so a kill at any moment leaves the previous checkpoint intact. The
+//! newest two are kept, so a checkpoint damaged after it was written (a disk error, a partial
+//! copy back from a cluster's scratch space) costs one checkpoint interval, not the run.
 
 use std::fs::{self, File};
 use std::io::{BufReader, BufWriter, Write};
@@ -14,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::agent::Agent;
 use crate::dgn::{RefitStats, ShutOff};
 use crate::exploration::Exploration;
+use crate::manifest;
 use crate::replay::{EpisodeReplay, ReplayConfig};
 
 /// The checkpoint layout this build writes and reads. Version 1 (before IBRL, RFT and IQL
@@ -21,6 +24,9 @@ use crate::replay::{EpisodeReplay, ReplayConfig};
 pub const FORMAT: u32 = 2;
 
 const LATEST: &str = "LATEST";
+
+/// Checkpoints kept: the one just written and the one before it.
+const KEEP: usize = 2;
 
 /// Counters and small state, saved with each checkpoint as `state.json`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -60,7 +66,8 @@ fn format_one() -> u32 {
     1
 }
 
-/// Writes checkpoint `step-<S>` under `root`, points `LATEST` at it and removes older ones.
+/// Writes checkpoint `step-<S>` under `root`, points `LATEST` at it and keeps the one before
+/// it. Checkpoints past `S` are removed: a resume from an older one abandoned them.
 pub fn save(
     root: &Path,
     agent: &Agent,
@@ -68,7 +75,7 @@ pub fn save(
     replay: &EpisodeReplay,
     c: &Counters,
 ) -> Result<PathBuf, String> {
-    let name = format!("step-{:09}", c.step);
+    let name = step_name(c.step);
     let dir = root.join(&name);
     let tmp = root.join(format!(".{name}.tmp"));
     let io = |p: &Path| {
@@ -88,30 +95,99 @@ pub fn save(
     replay.write_to(&mut w).and_then(|_| w.flush()).map_err(io(&replay_file))?;
     let json = serde_json::to_string_pretty(c).map_err(|e| e.to_string())?;
     fs::write(tmp.join("state.json"), json).map_err(io(&tmp))?;
+    manifest::write(&tmp)?;
     let _ = fs::remove_dir_all(&dir);
     fs::rename(&tmp, &dir).map_err(io(&dir))?;
     let latest_tmp = root.join(".LATEST.tmp");
     fs::write(&latest_tmp, &name).map_err(io(&latest_tmp))?;
     fs::rename(&latest_tmp, root.join(LATEST)).map_err(io(root))?;
-    if let Ok(entries) = fs::read_dir(root) {
-        for e in entries.flatten() {
-            let n = e.file_name().to_string_lossy().to_string();
-            if n.starts_with("step-") && n != name {
-                let _ = fs::remove_dir_all(e.path());
-            }
+    // Newest first: this one, then KEEP − 1 older ones.
+    let mut kept = 0;
+    for (step, path) in step_dirs(root).into_iter().rev() {
+        let keep = step <= c.step && kept < KEEP;
+        kept += keep as usize;
+        if !keep {
+            let _ = fs::remove_dir_all(path);
+        }
+    }
+    // Temporary directories of writes that a kill interrupted.
+    for e in fs::read_dir(root).into_iter().flatten().flatten() {
+        let n = e.file_name().to_string_lossy().to_string();
+        if n.starts_with(".step-") && n.ends_with(".tmp") {
+            let _ = fs::remove_dir_all(e.path());
         }
     }
     Ok(dir)
 }
 
-/// The newest checkpoint directory under `root`, if any.
-pub fn latest(root: &Path) -> Result<Option<PathBuf>, String> {
+/// The checkpoint a resume starts from, and what was passed over to reach it.
+#[derive(Debug)]
+pub struct Found {
+    pub dir: PathBuf,
+    /// One line per checkpoint skipped (damaged, or named by `LATEST` but absent), or for an
+    /// old checkpoint that has no manifest to verify; for the run's log.
+    pub notes: Vec<String>,
+}
+
+/// The newest intact checkpoint under `root`: every `step-<S>` directory is tried, newest
+/// first, against its manifest. `None` if there is none at all; an error naming each one's
+/// fault if all are damaged.
+pub fn latest(root: &Path) -> Result<Option<Found>, String> {
     let file = root.join(LATEST);
-    if !file.exists() {
-        return Ok(None);
+    let named = match fs::read_to_string(&file) {
+        Ok(name) => Some(name.trim().to_string()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(format!("{}: {e}", file.display())),
+    };
+    let dirs = step_dirs(root);
+    let mut notes = Vec::new();
+    if let Some(n) = &named {
+        if !dirs.iter().any(|(_, p)| p.file_name().is_some_and(|f| f == n.as_str())) {
+            notes.push(format!("{LATEST} names {n}, which is not there"));
+        }
     }
-    let name = fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-    Ok(Some(root.join(name.trim())))
+    for (_, dir) in dirs.iter().rev() {
+        let name = dir.file_name().unwrap_or_default().to_string_lossy().to_string();
+        match manifest::verify(dir) {
+            Ok(verified) => {
+                if verified == manifest::Verified::Unchecked {
+                    notes.push(format!(
+                        "{name} has no {} (written before checksums), so it is not verified",
+                        manifest::FILE
+                    ));
+                }
+                if !notes.is_empty() {
+                    notes.push(format!("resuming from {name}"));
+                }
+                return Ok(Some(Found { dir: dir.clone(), notes }));
+            }
+            Err(e) => notes.push(format!("checkpoint {name} is damaged: {e}")),
+        }
+    }
+    match (dirs.is_empty(), named) {
+        (true, None) => Ok(None),
+        _ => Err(format!("no intact checkpoint to resume from: {}", notes.join("; "))),
+    }
+}
+
+fn step_name(step: u64) -> String {
+    format!("step-{step:09}")
+}
+
+/// `step-<S>` directories under `root`, oldest first.
+fn step_dirs(root: &Path) -> Vec<(u64, PathBuf)> {
+    let mut dirs: Vec<(u64, PathBuf)> = fs::read_dir(root)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            let step = n.strip_prefix("step-")?.parse().ok()?;
+            e.path().is_dir().then(|| (step, e.path()))
+        })
+        .collect();
+    dirs.sort();
+    dirs
 }
 
 /// Reads the counters of checkpoint `dir`, refusing another format version by number.

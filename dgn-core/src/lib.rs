@@ -153,6 +153,7 @@ mod exploration;
 mod fused;
 mod ibrl;
 mod iql;
+mod manifest;
 mod mvn;
 mod nets;
 mod policy;

@@ -3,7 +3,8 @@
 //!
 //! A run keeps its newest policy in `<run>/policy/`, rewritten (into a temporary directory, then
 //! renamed) at every checkpoint and at the end: `policy.json` (the dims and the run's config,
-//! from which the nets are rebuilt) and one burn record per net.
+//! from which the nets are rebuilt), one burn record per net, and a `manifest.json` of their
+//! checksums that [`Policy::load`] checks first.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -111,6 +112,8 @@ impl Policy {
         let text = fs::read_to_string(&meta_file).map_err(|e| {
             err(&meta_file, format!("{e} (not a run directory, or no checkpoint written yet?)"))
         })?;
+        // Policies written before manifests existed load unchecked.
+        crate::manifest::verify(&dir).map_err(|e| err(&dir, e))?;
         let meta: Meta = serde_json::from_str(&text).map_err(|e| err(&meta_file, e.to_string()))?;
         if meta.format != FORMAT {
             let msg = format!("policy format {}; this dgn-core reads {FORMAT}", meta.format);
@@ -168,6 +171,7 @@ impl Policy {
         };
         let json = serde_json::to_string_pretty(&meta).map_err(|e| e.to_string())?;
         fs::write(tmp.join("policy.json"), json).map_err(io(tmp.join("policy.json")))?;
+        crate::manifest::write(&tmp)?;
         let _ = fs::remove_dir_all(dir);
         fs::rename(&tmp, dir).map_err(io(dir.to_path_buf()))
     }

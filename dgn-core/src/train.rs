@@ -418,7 +418,7 @@ fn on_device(
     }
     let root = out.join("checkpoints");
     let latest = if resume { checkpoint::latest(&root).map_err(ckpt(&root))? } else { None };
-    if let Some(dir) = latest {
+    if let Some(checkpoint::Found { dir, .. }) = latest {
         if let Some(f) = FUSED_ADAM_FILES.iter().find(|f| dir.join(f).exists()) {
             let msg = format!(
                 "{f}: this checkpoint was trained by a fused learner, which runs on the CPU only \
@@ -541,8 +541,14 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         });
         let demo_buf = demo_buffer(cfg, rl_demos)?;
         let ckpt_root = out.join("checkpoints");
-        let latest =
+        let found =
             if resume { checkpoint::latest(&ckpt_root).map_err(ckpt(&ckpt_root))? } else { None };
+        let latest = found.map(|f| {
+            for n in &f.notes {
+                observer.note(n);
+            }
+            f.dir
+        });
         if latest.is_none() {
             // A checkpoint loads straight onto the learner's device; fresh nets move there.
             agent = agent.moved(&nets, learner).map_err(TrainError::Config)?;

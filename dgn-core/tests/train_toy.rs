@@ -657,6 +657,7 @@ fn checkpoints_of_another_format_are_refused_by_version() {
     let mut old = json.clone();
     old.as_object_mut().unwrap().remove("format");
     std::fs::write(&state, old.to_string()).unwrap();
+    std::fs::remove_file(state.with_file_name("manifest.json")).unwrap(); // that layout had none
     let err =
         train(&config("rlpd", 200), &factory, &demos(8), &dir, true, &mut Silent).unwrap_err();
     let msg = err.to_string();
@@ -1055,6 +1056,7 @@ fn a_run_from_before_env_failure_counts_resumes() {
     let mut json: serde_json::Value = serde_json::from_str(&read(&state)).unwrap();
     json.as_object_mut().unwrap().remove("env_failures").expect("the new counters");
     std::fs::write(&state, json.to_string()).unwrap();
+    std::fs::remove_file(state.with_file_name("manifest.json")).unwrap(); // that layout had none
     let kept = json["train_rows"].as_u64().unwrap() as usize;
 
     train(&cfg, &factory, &demos(8), &old, true, &mut Silent).unwrap();
@@ -1146,4 +1148,230 @@ fn eval_policy_hands_over_what_replays_each_evaluation() {
     assert!(lengths.len() > 1, "{lengths:?}");
     assert!(obs.seen.iter().any(|(_, (wins, _, _))| *wins > 0), "no evaluation succeeded");
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Collects the run's notes.
+#[derive(Default)]
+struct Notes(Vec<String>);
+
+impl Observer for Notes {
+    fn note(&mut self, msg: &str) {
+        self.0.push(msg.to_string());
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let dest = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &dest);
+        } else {
+            std::fs::copy(e.path(), dest).unwrap();
+        }
+    }
+}
+
+/// The `step-<S>` directories under `dir/checkpoints`, oldest first.
+fn checkpoint_dirs(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.starts_with("step-"))
+        .collect();
+    names.sort();
+    names
+}
+
+fn flip_middle_byte(file: &Path) {
+    let mut bytes = std::fs::read(file).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x10;
+    std::fs::write(file, bytes).unwrap();
+}
+
+/// Every way a checkpoint gets damaged after it was written (a flipped byte in any of its
+/// files, a truncated or missing file, a `LATEST` naming a step that is not there, a stale
+/// temporary directory beside it) is named in the run's notes before anything is loaded, and
+/// the run resumes from the checkpoint before it (the newest two are kept) and ends exactly as
+/// the undamaged run did.
+#[test]
+fn a_damaged_checkpoint_is_named_and_the_run_resumes_exactly_from_the_one_before() {
+    let cfg = config("dgn", 600);
+    let full = out_dir("damage-full");
+    train(&cfg, &factory, &demos(8), &full, false, &mut Silent).unwrap();
+    let kept = checkpoint_dirs(&full);
+    assert_eq!(kept.len(), 2, "the newest two are kept: {kept:?}");
+    let (older, newest) = (&kept[0], &kept[1]);
+    assert_eq!(read(&full.join("checkpoints/LATEST")).trim(), newest);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&read(&full.join("checkpoints").join(newest).join("manifest.json")))
+            .unwrap();
+    let files: Vec<String> = manifest["files"].as_object().unwrap().keys().cloned().collect();
+    for f in ["nets.bpk", "cov.bpk", "cov_optim.bpk", "replay.bin", "state.json"] {
+        assert!(files.iter().any(|g| g == f), "{f} in the manifest: {files:?}");
+    }
+
+    type Damage = Box<dyn Fn(&Path)>;
+    let mut cases: Vec<(String, Damage, String)> = Vec::new();
+    for f in files.iter().chain(["manifest.json".to_string()].iter()) {
+        let f2 = f.clone();
+        let expect = match f.as_str() {
+            "manifest.json" => "manifest.json: ".to_string(),
+            _ => format!("{f}: CRC-32"),
+        };
+        cases.push((
+            format!("flip-{f}"),
+            Box::new(move |d| flip_middle_byte(&d.join(&f2))),
+            expect,
+        ));
+    }
+    cases.push((
+        "truncated".into(),
+        Box::new(|d| {
+            let f = d.join("replay.bin");
+            let n = std::fs::metadata(&f).unwrap().len();
+            std::fs::OpenOptions::new().write(true).open(&f).unwrap().set_len(n / 3).unwrap();
+        }),
+        "replay.bin: ".into(),
+    ));
+    cases.push((
+        "missing".into(),
+        Box::new(|d| std::fs::remove_file(d.join("nets.bpk")).unwrap()),
+        "nets.bpk: missing (manifest.json lists it)".into(),
+    ));
+    for (name, damage, expect) in &cases {
+        let dir = out_dir(&format!("damage-{name}"));
+        copy_dir(&full, &dir);
+        damage(&dir.join("checkpoints").join(newest));
+        // A write a kill interrupted, beside the damage: never read, and cleaned up.
+        let stale = dir.join("checkpoints").join(".step-000000999.tmp");
+        std::fs::create_dir_all(&stale).unwrap();
+        std::fs::write(stale.join("nets.bpk"), "partial").unwrap();
+        let mut notes = Notes::default();
+        let summary = train(&cfg, &factory, &demos(8), &dir, true, &mut notes).unwrap();
+        let said = notes.0.join("\n");
+        assert!(
+            said.contains(&format!("checkpoint {newest} is damaged: {expect}")),
+            "{name}: {said}"
+        );
+        assert!(said.contains(&format!("resuming from {older}")), "{name}: {said}");
+        assert_eq!(summary.steps, 600);
+        assert_eq!(read(&dir.join("eval.csv")), read(&full.join("eval.csv")), "{name}");
+        assert_eq!(train_rows(&dir), train_rows(&full), "{name}");
+        assert_eq!(checkpoint_dirs(&dir), kept, "{name}: the newest rewritten, intact");
+        assert!(!stale.exists(), "{name}: the stale temporary directory is removed");
+        // The rewritten checkpoint is intact: a second resume starts from it without a word.
+        let mut again = Notes::default();
+        train(&cfg, &factory, &demos(8), &dir, true, &mut again).unwrap();
+        assert!(again.0.iter().all(|n| !n.contains("damaged")), "{name}: {:?}", again.0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    // LATEST naming a step that is not there: said, and the newest intact one is used.
+    let dir = out_dir("damage-latest");
+    copy_dir(&full, &dir);
+    std::fs::write(dir.join("checkpoints/LATEST"), "step-000009999").unwrap();
+    let mut notes = Notes::default();
+    train(&cfg, &factory, &demos(8), &dir, true, &mut notes).unwrap();
+    let said = notes.0.join("\n");
+    assert!(said.contains("LATEST names step-000009999, which is not there"), "{said}");
+    assert!(said.contains(&format!("resuming from {newest}")), "{said}");
+    assert_eq!(read(&dir.join("eval.csv")), read(&full.join("eval.csv")));
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    // Both damaged: refused, naming each, with nothing trained.
+    let dir = out_dir("damage-both");
+    copy_dir(&full, &dir);
+    flip_middle_byte(&dir.join("checkpoints").join(older).join("nets.bpk"));
+    flip_middle_byte(&dir.join("checkpoints").join(newest).join("replay.bin"));
+    let msg = train(&cfg, &factory, &demos(8), &dir, true, &mut Silent).unwrap_err().to_string();
+    assert!(msg.contains("no intact checkpoint to resume from"), "{msg}");
+    assert!(msg.contains(&format!("checkpoint {newest} is damaged: replay.bin: CRC-32")), "{msg}");
+    assert!(msg.contains(&format!("checkpoint {older} is damaged: nets.bpk: CRC-32")), "{msg}");
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    // The policy directory: a flipped byte is refused by name, and the copy it came from loads.
+    let policy = out_dir("damage-policy");
+    copy_dir(&full.join("policy"), &policy);
+    assert!(Policy::load(&policy).is_ok());
+    flip_middle_byte(&policy.join("actor.bpk"));
+    let Err(e) = Policy::load(&policy) else { panic!("a corrupt actor is refused") };
+    let msg = e.to_string();
+    assert!(msg.contains("actor.bpk: CRC-32") && msg.contains("corrupt"), "{msg}");
+    for d in [policy, full] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Unmounts its tmpfs when dropped, whatever the test did.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    /// A `size` tmpfs at a fresh mount point, or `None` where this process may not mount.
+    fn mount(size: &str) -> Option<Tmpfs> {
+        let at = std::env::temp_dir().join(format!("dgn-core-tmpfs-{}", std::process::id()));
+        std::fs::create_dir_all(&at).unwrap();
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(&at)
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then_some(Tmpfs(at))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+        let _ = std::fs::remove_dir(&self.0);
+    }
+}
+
+/// Fills the file system with one file after the first checkpoint at or past `from`.
+struct FillDisk {
+    from: u64,
+    filler: PathBuf,
+    at: Option<u64>,
+}
+
+impl Observer for FillDisk {
+    fn checkpoint(&mut self, step: u64, _dir: &Path) {
+        use std::io::Write;
+        if step < self.from || self.at.is_some() {
+            return;
+        }
+        self.at = Some(step);
+        let mut f = std::fs::File::create(&self.filler).unwrap();
+        let block = vec![0u8; 1 << 16];
+        while f.write_all(&block).is_ok() {}
+    }
+}
+
+/// A full disk fails the write that does not fit with the system's own words, `LATEST` keeps
+/// naming the last good checkpoint, and once space is freed the resume is exact. On a small
+/// tmpfs of its own, which needs root (CI runs as root); elsewhere it says it was skipped.
+#[test]
+fn a_full_disk_keeps_the_last_good_checkpoint_and_the_resume_is_exact() {
+    let Some(fs) = Tmpfs::mount("32m") else {
+        eprintln!("skipped: could not mount a tmpfs (needs root)");
+        return;
+    };
+    let cfg = config("dgn", 600);
+    let full = out_dir("disk-full-reference");
+    train(&cfg, &factory, &demos(8), &full, false, &mut Silent).unwrap();
+    let dir = fs.0.join("run");
+    let mut fill = FillDisk { from: 300, filler: fs.0.join("filler"), at: None };
+    let err = train(&cfg, &factory, &demos(8), &dir, false, &mut fill).unwrap_err().to_string();
+    assert!(err.contains("No space left on device"), "{err}");
+    let at = fill.at.expect("the disk was filled");
+    assert_eq!(read(&dir.join("checkpoints/LATEST")).trim(), format!("step-{at:09}"));
+    std::fs::remove_file(&fill.filler).unwrap();
+    let mut notes = Notes::default();
+    train(&cfg, &factory, &demos(8), &dir, true, &mut notes).unwrap();
+    assert!(notes.0.iter().all(|n| !n.contains("damaged")), "{:?}", notes.0);
+    assert_eq!(read(&dir.join("eval.csv")), read(&full.join("eval.csv")));
+    assert_eq!(train_rows(&dir), train_rows(&full));
+    std::fs::remove_dir_all(&full).unwrap();
 }
