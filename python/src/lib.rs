@@ -128,6 +128,9 @@ struct EnvState {
     /// No step until a reset: before the first one, and after an episode ended.
     needs_reset: bool,
     flat: Vec<f64>,
+    /// Time spent inside `RobosuiteEnv::step`, so that a benchmark can tell the simulation
+    /// from the cost of crossing into Rust.
+    sim_time: std::time::Duration,
 }
 
 impl EnvState {
@@ -167,7 +170,13 @@ impl Env {
             let env = py.detach(|| RobosuiteEnv::new(cfg)).map_err(runtime_err)?;
             let layout = layout_of(&env.observe());
             let dim = layout.iter().map(|(_, n)| n).sum();
-            let state = EnvState { env, layout, needs_reset: true, flat: Vec::new() };
+            let state = EnvState {
+                env,
+                layout,
+                needs_reset: true,
+                flat: Vec::new(),
+                sim_time: Default::default(),
+            };
             Ok(Env { inner: Mutex::new(state), task, horizon, dim })
         })
     }
@@ -245,7 +254,12 @@ impl Env {
                 ));
             }
             let env = &mut s.env;
-            let r = py.detach(|| env.step(&a));
+            let (r, took) = py.detach(|| {
+                let t0 = std::time::Instant::now();
+                let r = env.step(&a);
+                (r, t0.elapsed())
+            });
+            s.sim_time += took;
             let r = r.map_err(|e| {
                 s.needs_reset = true;
                 runtime_err(e)
@@ -270,6 +284,13 @@ impl Env {
             let o = s.env.observe_robomimic().map_err(runtime_err)?;
             Ok(o.iter().map(|(k, v)| (k.to_string(), v.to_vec())).collect())
         })
+    }
+
+    /// Seconds spent simulating in `step` since the env was made (the rest of a step's wall
+    /// time is the Python binding's).
+    #[getter]
+    fn sim_seconds(&self) -> f64 {
+        lock(&self.inner).sim_time.as_secs_f64()
     }
 
     /// Position coordinates of the current model (`state()` is `[time, qpos(nq), qvel]`).
