@@ -58,6 +58,7 @@ fn local_sweep(dir: &Path) -> PathBuf {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("sweep tiny: 4 runs") && err.contains("(4 to run, 0 done"), "{err}");
     assert!(stdout.contains("4 runs: 4 done"), "{stdout}");
+    assert!(err.contains("start  lift/dgn/seed1") && !err.contains("runs done"), "lines: {err}");
     for r in RUNS {
         let run = out.join(r);
         assert!(run.join("DONE").is_file(), "{r}: {err}");
@@ -70,6 +71,37 @@ fn local_sweep(dir: &Path) -> PathBuf {
         assert_eq!(steps, ["0", "100", "200"], "{r}");
     }
     out
+}
+
+/// On a terminal (a pty from `script`) `dgn sweep --local` draws a bar per running run under
+/// one for the sweep (indicatif's `MultiProgress`), with its start and done lines above them;
+/// into a file it prints the lines alone (`local_sweep`).
+#[test]
+fn a_local_sweep_on_a_terminal_shows_a_bar_per_running_run() {
+    let dir = scratch("tty");
+    let spec = dir.join("one-seed.toml");
+    fs::write(&spec, TINY.replace("seeds = [1, 2]", "seeds = [1]")).unwrap();
+    let out = dir.join("out");
+    let cmd = format!(
+        "{} sweep {} --local --jobs 2 --out {}",
+        env!("CARGO_BIN_EXE_dgn"),
+        s(&spec),
+        s(&out)
+    );
+    let o = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .env("TERM", "xterm")
+        .output()
+        .expect("script (util-linux) runs");
+    let tty = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{tty}");
+    assert!(tty.contains("runs done"), "the sweep's bar: {tty}");
+    for run in ["lift/dgn/seed1", "lift/rlpd/seed1"] {
+        assert!(tty.contains(&format!("{run} [")), "{run}'s bar: {tty}");
+        assert!(tty.contains(&format!("done   {run}")), "{run}'s line: {tty}");
+        assert!(out.join(run).join("DONE").is_file(), "{run}");
+    }
+    fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

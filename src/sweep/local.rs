@@ -1,15 +1,20 @@
 //! `dgn sweep --local --jobs N`: the runs as child processes of this one, `N` at a time, each
 //! `dgn sweep run-task` with its output in `<run>/sweep.log`.
 
+use std::io::IsTerminal;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use super::status;
-use super::Manifest;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-/// How often the running runs get a progress line.
+use super::status;
+use super::{Manifest, PlannedRun};
+
+/// How often the running runs get a progress line (no terminal: a log file reads these).
 const REPORT_EVERY: Duration = Duration::from_secs(60);
+/// How often the bars are brought up to date from the run directories.
+const REDRAW_EVERY: Duration = Duration::from_secs(2);
 
 /// Runs `todo` (manifest indices) with `jobs` children of `threads` threads each. Returns the
 /// runs that failed.
@@ -24,13 +29,17 @@ pub fn run(
     let mut queue = todo.iter().copied();
     let mut running: Vec<(usize, Child, Instant)> = Vec::new();
     let (mut finished, mut failed) = (0, Vec::new());
-    let mut last_report = Instant::now();
+    let mut progress = Progress::new(todo.len(), std::io::stderr().is_terminal());
     loop {
         while running.len() < jobs {
             let Some(i) = queue.next() else { break };
             let run = &manifest.runs[i];
             let child = spawn(&exe, sweep_dir, i, threads, &sweep_dir.join(&run.dir))?;
-            eprintln!("start  {}  ({} threads, log {}/sweep.log)", run.dir, threads, run.dir);
+            progress.line(&format!(
+                "start  {}  ({} threads, log {}/sweep.log)",
+                run.dir, threads, run.dir
+            ));
+            progress.started(i, run);
             running.push((i, child, Instant::now()));
         }
         if running.is_empty() {
@@ -45,30 +54,149 @@ pub fn run(
                 continue;
             };
             let (i, _, started) = running.remove(k);
+            progress.finished(i);
             finished += 1;
             let dir = &manifest.runs[i].dir;
             let took = crate::train::clock(started.elapsed());
             if status.success() {
-                eprintln!(
+                progress.line(&format!(
                     "done   {dir}  [{finished}/{}] in {took}{}",
                     todo.len(),
                     last_eval(sweep_dir, &manifest.runs[i])
-                );
+                ));
             } else {
-                eprintln!(
+                progress.line(&format!(
                     "FAILED {dir}  [{finished}/{}] after {took} ({status}); see {}/sweep.log",
                     todo.len(),
                     sweep_dir.join(dir).display()
-                );
+                ));
                 failed.push(dir.clone());
             }
         }
-        if last_report.elapsed() >= REPORT_EVERY && !running.is_empty() {
-            last_report = Instant::now();
-            report(sweep_dir, manifest, &running);
+        progress.tick(sweep_dir, manifest, &running);
+    }
+    progress.close();
+    Ok(failed)
+}
+
+/// Where the sweep shows its progress: on a terminal one bar per running run under one for
+/// the sweep (indicatif's `MultiProgress`), elsewhere (a log file, `nohup`) a line a minute.
+enum Progress {
+    Lines {
+        last: Instant,
+    },
+    Bars {
+        multi: MultiProgress,
+        sweep: ProgressBar,
+        runs: Vec<(usize, ProgressBar)>,
+        last: Instant,
+    },
+}
+
+impl Progress {
+    fn new(total: usize, terminal: bool) -> Self {
+        if !terminal {
+            return Progress::Lines { last: Instant::now() };
+        }
+        Self::bars(total, MultiProgress::new())
+    }
+
+    fn bars(total: usize, multi: MultiProgress) -> Self {
+        let sweep = multi.add(ProgressBar::new(total as u64));
+        sweep.set_style(style("sweep [{bar:24}] {pos}/{len} runs done, {elapsed_precise}"));
+        sweep.enable_steady_tick(Duration::from_secs(1));
+        Progress::Bars { multi, sweep, runs: Vec::new(), last: Instant::now() }
+    }
+
+    /// A line that stays (above the bars, on a terminal).
+    fn line(&self, text: &str) {
+        match self {
+            Progress::Lines { .. } => eprintln!("{text}"),
+            Progress::Bars { multi, .. } => {
+                let _ = multi.println(text);
+            }
         }
     }
-    Ok(failed)
+
+    fn started(&mut self, index: usize, run: &PlannedRun) {
+        if let Progress::Bars { multi, runs, .. } = self {
+            let bar = multi.add(ProgressBar::new(0));
+            bar.set_style(style("{prefix} [{bar:24}] {pos}/{len} {msg}"));
+            bar.set_prefix(run.dir.clone());
+            bar.set_message("starting");
+            runs.push((index, bar));
+        }
+    }
+
+    fn finished(&mut self, index: usize) {
+        if let Progress::Bars { multi, sweep, runs, .. } = self {
+            if let Some(k) = runs.iter().position(|(i, _)| *i == index) {
+                let (_, bar) = runs.remove(k);
+                bar.finish_and_clear();
+                multi.remove(&bar);
+            }
+            sweep.inc(1);
+        }
+    }
+
+    fn tick(&mut self, sweep_dir: &Path, manifest: &Manifest, running: &[(usize, Child, Instant)]) {
+        match self {
+            Progress::Lines { last } => {
+                if last.elapsed() >= REPORT_EVERY && !running.is_empty() {
+                    *last = Instant::now();
+                    report(sweep_dir, manifest, running);
+                }
+            }
+            Progress::Bars { runs, last, .. } => {
+                if last.elapsed() < REDRAW_EVERY {
+                    return;
+                }
+                *last = Instant::now();
+                for (i, bar) in runs.iter() {
+                    let run = &manifest.runs[*i];
+                    let Ok(r) = status::run_status(sweep_dir, run) else { continue };
+                    bar.set_length(r.budget);
+                    bar.set_position(r.step.unwrap_or(0));
+                    bar.set_message(bar_message(&r, &sweep_dir.join(&run.dir)));
+                }
+            }
+        }
+    }
+
+    fn close(self) {
+        if let Progress::Bars { sweep, .. } = self {
+            sweep.finish_and_clear();
+        }
+    }
+}
+
+fn style(template: &str) -> ProgressStyle {
+    ProgressStyle::with_template(template).expect("valid template").progress_chars("=> ")
+}
+
+/// The last evaluation once there is one; before the first training episode (BC, IQL's offline
+/// updates, RFT's pretraining) the run's own last progress line.
+fn bar_message(r: &status::RunStatus, run_dir: &Path) -> String {
+    if let Some((k, x)) = r.last_eval {
+        if r.step.is_some() {
+            return format!("eval {:.0}% @ {k}", 100.0 * x);
+        }
+    }
+    last_log_line(&run_dir.join("sweep.log")).unwrap_or_else(|| "starting".into())
+}
+
+/// The last non-empty line of `log` (its last 4 KiB), shortened to 60 characters.
+fn last_log_line(log: &Path) -> Option<String> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = std::fs::File::open(log).ok()?;
+    let len = f.metadata().ok()?.len();
+    f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
+    let mut tail = Vec::new();
+    f.read_to_end(&mut tail).ok()?;
+    let text = String::from_utf8_lossy(&tail);
+    // Bars drawn into the log end their lines with carriage returns.
+    let line = text.split(['\n', '\r']).map(str::trim).rfind(|l| !l.is_empty())?;
+    Some(line.chars().take(60).collect())
 }
 
 fn spawn(
@@ -115,10 +243,34 @@ fn report(sweep_dir: &Path, manifest: &Manifest, running: &[(usize, Child, Insta
     eprintln!("running: {}", parts.join("; "));
 }
 
-fn last_eval(sweep_dir: &Path, run: &super::PlannedRun) -> String {
+fn last_eval(sweep_dir: &Path, run: &PlannedRun) -> String {
     status::run_status(sweep_dir, run)
         .ok()
         .and_then(|r| r.last_eval)
         .map(|(k, x)| format!(", last eval {:.1}% @ {k}", 100.0 * x))
         .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bar_shows_the_last_line_a_run_logged_bars_and_all() {
+        let dir = std::env::temp_dir().join(format!("dgn-local-log-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = dir.join("sweep.log");
+        assert_eq!(last_log_line(&log), None);
+        let long = "x".repeat(100);
+        std::fs::write(
+            &log,
+            format!("first\niql offline 500/25000\r iql offline 900/25000 \r\n\n{long}"),
+        )
+        .unwrap();
+        assert_eq!(last_log_line(&log).unwrap(), "x".repeat(60));
+        std::fs::write(&log, "first\niql offline 500/25000\r iql offline 900/25000 \r\n\n")
+            .unwrap();
+        assert_eq!(last_log_line(&log).unwrap(), "iql offline 900/25000");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
