@@ -12,6 +12,7 @@ pub mod rl_env;
 pub mod sweep;
 pub mod train;
 pub mod validate;
+pub mod verdict;
 pub mod video;
 
 /// The commit this `dgn` was built from (`git rev-parse`, `-dirty` with uncommitted changes to

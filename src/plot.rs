@@ -54,6 +54,9 @@ pub struct PlotOptions {
     pub table: bool,
     /// The table's step columns (default: every evaluation step).
     pub table_steps: Option<Vec<u64>>,
+    /// The method the success-rate table's verdict compares every other one with (default:
+    /// each task's first, DGN in every figure spec).
+    pub reference: Option<String>,
     /// Figure size in pixels (default: 480 × 360 per panel).
     pub width: Option<u32>,
     pub height: Option<u32>,
@@ -104,7 +107,13 @@ pub fn run(opts: &PlotOptions) -> Result<Option<String>, String> {
     let curves = aggregate(&runs);
     // The table can fail on --table-steps: before any file is written.
     let table = match opts.table {
-        true => Some(markdown_table(&curves, &opts.metric, opts.table_steps.as_deref())?),
+        true => {
+            let mut md = markdown_table(&curves, &opts.metric, opts.table_steps.as_deref())?;
+            if opts.metric == SUCCESS {
+                md += &crate::verdict::verdict_table(&runs, opts.reference.as_deref())?;
+            }
+            Some(md)
+        }
         false => None,
     };
     if let Some(parent) = opts.out.parent().filter(|p| !p.as_os_str().is_empty()) {

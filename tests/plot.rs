@@ -114,6 +114,21 @@ fn sweep_to_png_with_table_csv_and_markdown() {
     assert!(out.contains("| DGN | 3 | 20.0 ± 5.8 | 55.0 ± 5.8 | 90.0 ± 5.8 | 10000 |"), "{out}");
     assert!(out.contains("| RLPD | 3 | 6.7 ± 1.9 | 18.3 ± 1.9 | 30.0 ± 1.9 | – |"), "{out}");
     assert_eq!(fs::read_to_string(root.join("figs/fig.md")).unwrap(), out);
+    // The verdict: per-seed areas and DGN − RLPD with its Welch interval, per task.
+    assert!(out.contains("### lift: against DGN, budget 10000 steps"), "{out}");
+    assert!(out.contains("| DGN | 3 |") && out.contains("| reference |"), "{out}");
+    let verdict = |l: &str| l.starts_with("| RLPD | 3 |") && l.ends_with("| DGN > RLPD |");
+    assert!(out.lines().any(verdict), "RLPD's verdict row: {out}");
+    let (code, other, err) =
+        dgn(&["plot", s(&sweep), "-o", s(&png), "--table", "--reference", "RLPD"]);
+    assert_eq!(code, 0, "{err}");
+    // The same finding from the other side: a negative difference, read the same way.
+    let flipped = |l: &str| l.starts_with("| DGN | 3 |") && l.contains("| -36.7 [");
+    assert!(other.contains("against RLPD") && other.lines().any(flipped), "{other}");
+    assert!(other.lines().any(|l| flipped(l) && l.ends_with("| DGN > RLPD |")), "{other}");
+    let (code, _, err) = dgn(&["plot", s(&sweep), "-o", s(&png), "--table", "--reference", "X"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--reference \"X\": no such method in task lift"), "{err}");
 }
 
 #[test]

@@ -621,6 +621,10 @@ struct PlotArgs {
     /// The table's step columns (default: all).
     #[arg(long, value_delimiter = ',', requires = "table")]
     table_steps: Option<Vec<u64>>,
+    /// With --table on success rate: the method every other one is compared with (per-seed
+    /// areas, Welch 95 % intervals). Default: each task's first method.
+    #[arg(long, requires = "table")]
+    reference: Option<String>,
     /// Figure width in pixels (default 480 per panel).
     #[arg(long, value_parser = clap::value_parser!(u32).range(64..=20000))]
     width: Option<u32>,
@@ -637,6 +641,7 @@ fn plot(a: PlotArgs) -> CliResult {
         file: a.file,
         table: a.table,
         table_steps: a.table_steps,
+        reference: a.reference,
         width: a.width,
         height: a.height,
     };
