@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from typing import Any
 
@@ -168,9 +169,14 @@ class DgnEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
+        # An OpenGL context belongs to the thread that made it: one renderer per thread, which
+        # goes with its thread.
         if self._renderer is None:
-            self._renderer = _core.Renderer(self.width, self.height)
-        rgb = self._renderer.render(self._core, self.camera)
+            self._renderer = threading.local()
+        r = getattr(self._renderer, "r", None)
+        if r is None:
+            r = self._renderer.r = _core.Renderer(self.width, self.height)
+        rgb = r.render(self._core, self.camera)
         return np.frombuffer(bytes(rgb), np.uint8).reshape(self.height, self.width, 3).copy()
 
     def close(self):

@@ -1,5 +1,6 @@
 """gymnasium's own checker on every task, dict and flat observations, and rendering."""
 
+import threading
 import warnings
 
 import gymnasium as gym
@@ -72,6 +73,12 @@ def test_render_is_an_rgb_array_of_the_state_and_passes_the_checker():
     for _ in range(10):
         env.step(np.array([0, 0, 1, 0, 0, 0, -1], np.float32))
     assert not np.array_equal(a, env.render()), "the arm moved"
+    # From another thread (an OpenGL context is per thread): the same picture.
+    out = []
+    th = threading.Thread(target=lambda: out.append(env.render()))
+    th.start()
+    th.join()
+    assert out and np.array_equal(out[0], env.render())
     assert dgn_rs.make("Lift").render() is None
 
 
