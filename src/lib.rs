@@ -4,6 +4,7 @@ pub mod bench;
 pub mod bench_learner;
 pub mod bench_peak;
 pub mod bench_render;
+pub mod bench_train;
 pub mod demos;
 pub mod inspect;
 pub mod plot;

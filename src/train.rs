@@ -217,6 +217,16 @@ pub fn run(
     resume: bool,
     observer: &mut dyn Observer,
 ) -> Result<Summary, String> {
+    run_timed(cfg, out, resume, observer).map(|(s, _)| s)
+}
+
+/// [`run`], with where the RL loop's time went (`dgn bench train`).
+pub fn run_timed(
+    cfg: &RunConfig,
+    out: &Path,
+    resume: bool,
+    observer: &mut dyn Observer,
+) -> Result<(Summary, dgn_core::Timings), String> {
     let task = cfg.task;
     // Before the demos load: a device that cannot run fails at once, naming what is missing.
     cfg.device.device().map_err(|e| e.to_string())?;
@@ -228,7 +238,7 @@ pub fn run(
     dgn_core::advanced::train_with_extra_keys(
         &cfg.train, &extra, &factory, &demos, out, resume, observer,
     )
-    .map(|t| t.summary)
+    .map(|t| (t.summary, t.timings))
     .map_err(|e| e.to_string())
 }
 

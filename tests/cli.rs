@@ -232,3 +232,54 @@ fn demos_reject_bad_arguments() {
     assert!(err.contains("unknown style \"pro\""), "{err}");
     assert!(!p.exists());
 }
+
+/// `dgn bench train` runs a real (tiny) Lift training and accounts for its loop part by part:
+/// every part measured, their sum within the wall time, the ratio from the parts.
+#[test]
+fn bench_train_breaks_a_real_run_into_its_parts() {
+    let demos =
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/robomimic/dgn_written_lift.hdf5");
+    let path = format!("demos.path={demos:?}");
+    let mut args = vec!["bench", "train", "--steps", "60", "--json", "--set", &path];
+    for kv in [
+        "demos.num=2",
+        "hidden=32",
+        "td3.batch_size=32",
+        "horizon=30",
+        "warmup_episodes=1",
+        "eval_every=30",
+        "eval_episodes=1",
+        "dgn.update_every=30",
+    ] {
+        args.extend(["--set", kv]);
+    }
+    let (code, out, err) = dgn(&args);
+    assert_eq!(code, 0, "{err}");
+    let b: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (b["task"].as_str(), b["algo"].as_str(), b["steps"].as_u64()),
+        (Some("lift"), Some("dgn"), Some(60))
+    );
+    assert!(!b["cpu"].as_str().unwrap().is_empty());
+    let parts = b["parts"].as_array().unwrap();
+    let names: Vec<&str> = parts.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    let want = ["learner", "env", "acting", "evaluation", "dgn", "replay", "logging", "checkpoint"];
+    assert_eq!(names, want);
+    let ms = |p: &serde_json::Value| p["ms_per_step"].as_f64().unwrap();
+    for p in parts.iter().filter(|p| p["name"] != "replay") {
+        assert!(ms(p) > 0.0, "{p}");
+    }
+    let sum: f64 = parts.iter().map(ms).sum();
+    let wall = b["wall_ms_per_step"].as_f64().unwrap();
+    assert!(sum <= wall + 1e-9, "{sum} > {wall}");
+    let (learner, env) = (ms(&parts[0]), ms(&parts[1]));
+    let ratio = b["overhead_ratio"].as_f64().unwrap();
+    assert!((ratio - wall / (learner + env)).abs() < 1e-6 * ratio && ratio >= 1.0, "{ratio}");
+    // Bad input: a clear error, not a panic.
+    let (code, _, err) = dgn(&["bench", "train", "--steps", "0"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--steps must be positive"), "{err}");
+    let (code, _, err) = dgn(&["bench", "train", "--set", "nope"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("expected KEY=VALUE"), "{err}");
+}

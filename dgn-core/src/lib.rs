@@ -165,6 +165,7 @@ mod rollout;
 mod td3;
 mod tensorboard;
 mod tensors;
+mod timing;
 mod train;
 mod trajectory;
 
@@ -181,6 +182,7 @@ pub use replay::ReplayConfig;
 pub use rft::{RftConfig, RftReference};
 pub use rollout::EnvFactory;
 pub use td3::{Learner, Td3Config};
+pub use timing::Timings;
 pub use train::{train, Observer, Silent, TrainError, Trained};
 pub use trajectory::Trajectory;
 

@@ -53,6 +53,7 @@ use crate::rft::{Rft, RftReference};
 use crate::rng::{stream_rng, stream_seed, with_burn_rng, Stream};
 use crate::td3::{Bootstrap, Learner, Td3Agent, UpdateStats};
 use crate::tensorboard::EventWriter;
+use crate::timing::Timings;
 use crate::trajectory::Trajectory;
 
 use crate::policy::Policy;
@@ -305,6 +306,8 @@ pub struct Trained {
     pub policy: Policy,
     /// The evaluations and counts.
     pub summary: Summary,
+    /// Where the RL loop's time went (this start of the run only).
+    pub timings: Timings,
 }
 
 /// Runs (or, with `resume`, continues from its latest checkpoint) a training run in the run
@@ -351,7 +354,7 @@ pub fn train_with_extra_keys<F: EnvFactory>(
         let (actor, summary) = behaviour_cloning(cfg, factory, demos, out, observer)?;
         let (obs_dim, action_dim) = actor.dims();
         let policy = Policy::new(EvalPolicy::Mean(actor), obs_dim, action_dim);
-        return Ok(Trained { policy, summary });
+        return Ok(Trained { policy, summary, timings: Timings::default() });
     }
     // `DONE` marks a finished run for sweeps and `ibrl.bc_run`; a (re)started run is not one.
     let _ = fs::remove_file(out.join("DONE"));
@@ -363,6 +366,7 @@ pub fn train_with_extra_keys<F: EnvFactory>(
         run.warm_up(observer)?; // 3.
     }
     // 4.
+    let (loop_start, first_step) = (Instant::now(), run.c.step);
     loop {
         run.evaluate_if_due(observer)?;
         if run.c.step >= cfg.steps {
@@ -382,10 +386,13 @@ pub fn train_with_extra_keys<F: EnvFactory>(
             run.checkpoint_if_due(observer)?;
         }
     }
+    run.timings.wall = loop_start.elapsed();
+    run.timings.steps = run.c.step - first_step;
     let policy = run.policy();
     save_policy(&policy, cfg, out)?;
     fs::write(out.join("DONE"), "").map_err(io_err(out))?;
-    Ok(Trained { policy, summary: run.summary() })
+    let timings = run.timings;
+    Ok(Trained { policy, summary: run.summary(), timings })
 }
 
 /// The Adam files of the fused learners in a checkpoint (TD3's actor and critic, IQL's Q and V).
@@ -511,6 +518,7 @@ struct Run<'a, F: EnvFactory> {
     started: Instant,
     wall_before: f64,
     last_ckpt: u64,
+    timings: Timings,
 }
 
 impl<'a, F: EnvFactory> Run<'a, F> {
@@ -629,6 +637,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             started: Instant::now(),
             wall_before: c.wall_s,
             last_ckpt: c.step,
+            timings: Timings::default(),
             c,
         })
     }
@@ -758,6 +767,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         if !self.c.step.is_multiple_of(every) || self.c.eval_rows != self.c.step / every {
             return Ok(());
         }
+        let t0 = Instant::now();
         let policy = self.agent.eval_policy(&self.exploration);
         let round = self.c.step / every;
         let row =
@@ -777,6 +787,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let seeds = crate::rollout::eval_seeds(round, self.cfg.eval_episodes);
         observer.eval_policy(self.c.step, &self.policy(), &seeds);
         self.evals.push(row);
+        self.timings.evaluation += t0.elapsed();
         Ok(())
     }
 
@@ -785,9 +796,10 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let mut rng = stream_rng(seed, Stream::Refit, k);
         // Dropout masks come from burn's device RNG, seeded per refit.
         let dropout_seed = stream_seed(seed, Stream::Refit, k) ^ 0x5EED;
-        if let Some(stats) =
-            self.exploration.maybe_refit(&self.agent, self.c.step, &mut rng, dropout_seed)
-        {
+        let t0 = Instant::now();
+        let refit = self.exploration.maybe_refit(&self.agent, self.c.step, &mut rng, dropout_seed);
+        self.timings.dgn += t0.elapsed();
+        if let Some(stats) = refit {
             self.c.refits += 1;
             observer.refit(self.c.step, &stats);
             self.c.last_refit = Some(stats);
@@ -799,6 +811,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
     fn act(&mut self, observer: &mut dyn Observer) -> Result<Vec<f32>, TrainError> {
         let seed = self.cfg.seed;
         if self.episode.is_none() {
+            let t0 = Instant::now();
             let (k, bound) = (self.c.episode, self.cfg.max_consecutive_env_failures);
             let f = &mut self.c.env_failures;
             let obs =
@@ -814,10 +827,13 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                 bc_actions: 0,
                 last_source: NoiseUsed::Gaussian,
             });
+            self.timings.env += t0.elapsed();
         }
         let ep = self.episode.as_mut().expect("an episode in progress");
         let mut rng = stream_rng(seed, Stream::Exploration, self.c.step);
+        let t0 = Instant::now();
         let (a, source) = self.exploration.act(&mut self.agent, &ep.obs, &self.c.shutoff, &mut rng);
+        self.timings.acting += t0.elapsed();
         ep.bc_actions += (source == NoiseUsed::IbrlBc) as usize;
         ep.last_source = source;
         Ok(a)
@@ -829,7 +845,10 @@ impl<'a, F: EnvFactory> Run<'a, F> {
     fn step_and_store(&mut self, action: &[f32]) -> Option<Finished> {
         let ep = self.episode.as_mut().expect("an episode in progress");
         self.c.step += 1;
-        let error = match self.env.step(action) {
+        let t0 = Instant::now();
+        let stepped = self.env.step(action);
+        self.timings.env += t0.elapsed();
+        let error = match stepped {
             Ok(s) => {
                 ep.traj.push(&ep.obs, action, s.reward);
                 ep.traj.success |= s.success;
@@ -845,7 +864,9 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let ep = self.episode.take().expect("an episode in progress");
         let (success, length) = (ep.traj.success, ep.traj.len() + error.is_some() as usize);
         if !ep.traj.is_empty() {
+            let t0 = Instant::now();
             self.replay.add(ep.traj);
+            self.timings.replay += t0.elapsed();
         }
         self.c.shutoff.record(success);
         match error {
@@ -866,6 +887,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         if !self.c.step.is_multiple_of(every) {
             return;
         }
+        let t0 = Instant::now();
         let mut rng = stream_rng(self.cfg.seed, Stream::Update, self.c.updates);
         let s = self.agent.update(&self.replay, &self.demo_buf, &mut rng, &mut self.batches);
         if let Some((log, probe)) = self.diag.as_mut().filter(|_| online_due(self.c.updates)) {
@@ -893,9 +915,11 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         sum.rft_ratio = s.rft_ratio.map(|r| r + sum.rft_ratio.unwrap_or(0.0));
         sum.v_loss = s.v_loss.map(|v| v + sum.v_loss.unwrap_or(0.0));
         *n += 1;
+        self.timings.learner += t0.elapsed();
     }
 
     fn log_episode(&mut self, f: Finished, observer: &mut dyn Observer) -> Result<(), TrainError> {
+        let t0 = Instant::now();
         let (sum, n) = std::mem::take(&mut self.ep_updates);
         let updates = (n > 0).then(|| {
             let k = n as f64;
@@ -928,6 +952,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         self.train_csv.append(&row.csv(), &mut self.tb)?;
         self.c.train_rows += 1;
         observer.episode(&row);
+        self.timings.logging += t0.elapsed();
         Ok(())
     }
 
@@ -937,6 +962,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         {
             return Ok(());
         }
+        let t0 = Instant::now();
         self.c.wall_s = self.wall();
         let root = self.out.join("checkpoints");
         let dir = checkpoint::save(&root, &self.agent, &self.exploration, &self.replay, &self.c)
@@ -944,6 +970,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         save_policy(&self.policy(), self.cfg, self.out)?;
         observer.checkpoint(self.c.step, &dir);
         self.last_ckpt = self.c.step;
+        self.timings.checkpoint += t0.elapsed();
         Ok(())
     }
 

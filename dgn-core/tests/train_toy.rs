@@ -1375,3 +1375,22 @@ fn a_full_disk_keeps_the_last_good_checkpoint_and_the_resume_is_exact() {
     assert_eq!(train_rows(&dir), train_rows(&full));
     std::fs::remove_dir_all(&full).unwrap();
 }
+
+/// Every part of the RL loop is timed, the parts add up to no more than the loop's wall time,
+/// and the loop's steps are counted (`dgn bench train` reports these).
+#[test]
+fn the_loop_times_its_parts_within_its_wall_time() {
+    let dir = out_dir("timings");
+    let t = dgn_core::train(&config("dgn", 300), &factory, &demos(8), &dir, false, &mut Silent)
+        .unwrap()
+        .timings;
+    assert_eq!(t.steps, 300);
+    for (name, d) in t.parts() {
+        assert!(d > Duration::ZERO, "{name}: {t:?}");
+    }
+    let sum: Duration = t.parts().iter().map(|p| p.1).sum();
+    assert!(sum <= t.wall, "{t:?}");
+    assert_eq!(t.unaccounted(), t.wall - sum);
+    assert!(t.overhead_ratio() >= 1.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -129,6 +129,27 @@ enum Bench {
         #[arg(long)]
         json: bool,
     },
+    /// One short training run of a shipped config and where its loop's time went per env step
+    /// (learner, env, acting, evaluation, DGN, replay, logging, checkpoints), measured in that
+    /// run, with overhead_ratio = wall / (learner + env). Pretraining is cut short.
+    Train {
+        #[arg(long, value_parser = parse_task, default_value = "lift")]
+        task: TaskKind,
+        #[arg(long, default_value = "dgn", value_parser = dgn_core::Algo::parse)]
+        algo: dgn_core::Algo,
+        #[arg(long, default_value = "cpu")]
+        preset: String,
+        #[arg(long, default_value_t = 5000)]
+        steps: u64,
+        /// Tensor-backend threads (0 = all cores).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// KEY=VALUE config overrides (e.g. --set eval_every=1000), applied last.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[arg(long)]
+        json: bool,
+    },
     /// The CPU's FP32 peak (a register FMA loop) and a 1024³ GEMM, for the learner's efficiency.
     Peak {
         /// Threads of the all-core figure (0 = all cores).
@@ -173,6 +194,26 @@ fn bench_peak(threads: usize, json: bool) -> CliResult {
             "FP32 peak ({} FMA loop): {:.1} GFLOP/s on 1 thread, {:.1} on {} threads; 1024³ gemm on 1 thread {:.1} GFLOP/s",
             p.isa, p.fma_gflop_per_s_1, p.fma_gflop_per_s_all, p.threads, p.gemm_1024_gflop_per_s_1
         );
+    }
+    Ok(())
+}
+
+fn bench_train(
+    task: TaskKind,
+    algo: dgn_core::Algo,
+    preset: String,
+    (steps, threads): (u64, usize),
+    set: &[String],
+    json: bool,
+) -> CliResult {
+    let overrides = parse_sets(set)?;
+    let spec =
+        dgn_rs::bench_train::TrainBenchSpec { task, algo, preset, steps, threads, overrides };
+    let b = dgn_rs::bench_train::bench_train(&spec)?;
+    if json {
+        println!("{}", serde_json::to_string(&b)?);
+    } else {
+        print!("{}", dgn_rs::bench_train::table(&b));
     }
     Ok(())
 }
@@ -683,6 +724,9 @@ fn main() -> ExitCode {
             bench_learner(preset, iters, threads, (learner, device), json)
         }
         Command::Bench { what: Bench::Peak { threads, json } } => bench_peak(threads, json),
+        Command::Bench { what: Bench::Train { task, algo, preset, steps, threads, set, json } } => {
+            bench_train(task, algo, preset, (steps, threads), &set, json)
+        }
         Command::Bench { what: Bench::Render { task, camera, size, frames, msaa, json } } => {
             bench_render(task, &camera, size, (frames, msaa), json)
         }
