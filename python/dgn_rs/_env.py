@@ -40,18 +40,16 @@ def _seed(seed: Any, what: str = "seed") -> int:
 
 
 def _actions(action: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """`action` as a C-contiguous float64 array of `shape`, or a ValueError saying what was wrong."""
-    a = np.asarray(action)
+    """`action` as a C-contiguous float64 array of `shape`, or a ValueError saying what was wrong
+    (the Rust side refuses NaN and infinities)."""
+    a = action if type(action) is np.ndarray else np.asarray(action)
     if a.dtype.kind not in "fiu":
         raise ValueError(
             f"action: expected real numbers (a float array of shape {shape}), got dtype {a.dtype}"
         )
     if a.shape != shape:
         raise ValueError(f"action: expected shape {shape}, got {a.shape}")
-    a = np.ascontiguousarray(a, dtype=np.float64)
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"action: expected finite values, got {a.tolist()}")
-    return a
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 class _Layout:
@@ -88,9 +86,13 @@ class _Layout:
 
     def view(self, buf: np.ndarray, flat: bool):
         """The observation in `buf` (`(..., dim)`): views of it, so it must be fresh."""
+        if buf.ndim == 1:
+            if flat:
+                return buf[self.flat_slice] if self.flat_slice is not None else buf[self.flat_index]
+            return {k: buf[s] for k, s in self.slices.items()}
         if flat:
-            return buf[..., self.flat_slice] if self.flat_slice is not None else buf[..., self.flat_index]
-        return OrderedDict((k, buf[..., s]) for k, s in self.slices.items())
+            return buf[:, self.flat_slice] if self.flat_slice is not None else buf[:, self.flat_index]
+        return {k: buf[:, s] for k, s in self.slices.items()}
 
 
 class DgnEnv(gym.Env):
