@@ -775,6 +775,22 @@ fn train(
     })
 }
 
+/// Panics with `msg` on one of `threads` Rust threads (0: this one) under the same guard as
+/// every entry point, so the tests can see what reaches Python.
+#[pyfunction]
+fn _panic_for_tests(py: Python<'_>, msg: String, threads: usize) -> PyResult<()> {
+    guard(|| {
+        py.detach(|| match threads {
+            0 => panic!("{msg}"),
+            n => {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().expect("pool");
+                pool.install(|| (0..n).into_par_iter().for_each(|i| assert!(i + 1 < n, "{msg}")));
+            }
+        });
+        Ok(())
+    })
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Env>()?;
@@ -787,6 +803,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate_demos, m)?)?;
     m.add_function(wrap_pyfunction!(replay, m)?)?;
     m.add_function(wrap_pyfunction!(train, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("BUILD_COMMIT", dgn_rs::BUILD_COMMIT)?;
     Ok(())
 }

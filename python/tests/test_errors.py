@@ -114,3 +114,14 @@ def test_missing_files_and_bad_configs(tmp_path):
     with pytest.raises(ValueError, match="n: expected"):
         dgn_rs.demos.generate("Lift", -1, path=tmp_path / "d.hdf5")
     assert not (tmp_path / "run").exists(), "nothing ran"
+
+
+@pytest.mark.parametrize("threads", [0, 2], ids=["caller", "pool"])
+def test_a_rust_panic_arrives_as_a_runtime_error(threads):
+    with pytest.raises(RuntimeError, match="dgn_rs internal error: boom") as e:
+        dgn_rs._core._panic_for_tests("boom", threads)
+    assert type(e.value) is RuntimeError, "not pyo3's PanicException (a BaseException)"
+    # The interpreter and the package carry on.
+    env = dgn_rs.make("Lift")
+    env.reset(seed=0)
+    env.step(np.zeros(7))
