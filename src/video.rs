@@ -6,12 +6,13 @@
 //! an episode's last frame has a green (success) or red (failure) border. The scenes hold
 //! robosuite's collision geometry only (see `envs::sim::Renderer`), which is what is drawn.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use dgn_core::{Env, Policy};
 use envs::robomimic::DemoFile;
-use envs::sim::{Camera, Caption, Look, Renderer};
-use envs::video::{control_rate_delay, write_clips, Clip, Layout};
+use envs::sim::{Camera, Caption, Image, Look, Renderer};
+use envs::video::{control_rate_delay, GifWriter, GridComposer, Layout, HOLD_CS};
 use envs::{EnvConfig, RobosuiteEnv, TaskKind};
 
 use crate::rl_env::TaskEnv;
@@ -83,117 +84,229 @@ fn caption(episode: &str, step: usize, of: usize, success: bool) -> Caption {
     }
 }
 
-/// One episode of `policy` from reset seed `seed`, filmed: a frame of the reset state, then one
-/// every `stride` steps and the last. An env error ends it as a failure.
-fn film_policy_episode(
-    env: &mut TaskEnv,
-    policy: &Policy,
-    (seed, horizon): (u64, usize),
-    renderer: &mut Renderer,
-    opts: &VideoOptions,
-) -> Result<(Clip, EpisodeInfo), String> {
-    let name = format!("seed {seed}");
-    let mut frames = Vec::new();
-    let mut shoot = |env: &mut TaskEnv, t: usize, success: bool| -> Result<(), String> {
-        let cap = caption(&name, t, horizon, success);
-        let data = env.inner_mut().data_mut();
-        frames.push(renderer.render(data, &opts.camera, Some(&cap)).map_err(|e| e.to_string())?);
-        Ok(())
-    };
-    let mut obs = env.reset(seed).map_err(|e| e.to_string())?;
-    shoot(env, 0, false)?;
-    let (mut success, mut t) = (false, 0);
-    while t < horizon {
-        let a = policy.try_act(&obs)?;
-        t += 1;
-        let Ok(step) = env.step(&a) else { break };
-        success |= step.success;
-        obs = step.obs;
-        let end = step.terminated || step.truncated || t == horizon;
-        if end || t % opts.stride == 0 {
-            shoot(env, t, success)?;
-        }
-        if end {
-            break;
-        }
-    }
-    let info = EpisodeInfo { name, length: t, success, frames: frames.len() };
-    Ok((Clip { frames, success }, info))
+/// An episode filmed one frame at a time, so a video holds the frames on screen only.
+trait Film {
+    /// The next frame, or `None` once the episode is over (and ever after).
+    fn next_frame(&mut self, renderer: &mut Renderer) -> Result<Option<Image>, String>;
+    fn info(&self) -> EpisodeInfo;
 }
 
-/// Films `seeds.len()` episodes of `policy` on `task`.
-pub fn policy_clips(
-    policy: &Policy,
-    task: TaskKind,
+/// One episode of `policy` from reset seed `seed`: a frame of the reset state, then one every
+/// `stride` steps and the last. An env error ends it as a failure.
+struct PolicyFilm<'a> {
+    env: TaskEnv,
+    policy: &'a Policy,
+    opts: &'a VideoOptions,
+    seed: u64,
     horizon: usize,
+    obs: Option<Vec<f32>>,
+    t: usize,
+    success: bool,
+    frames: usize,
+    done: bool,
+}
+
+impl Film for PolicyFilm<'_> {
+    fn next_frame(&mut self, renderer: &mut Renderer) -> Result<Option<Image>, String> {
+        if self.done {
+            return Ok(None);
+        }
+        if self.obs.is_none() {
+            self.obs = Some(self.env.reset(self.seed).map_err(|e| e.to_string())?);
+            return self.shoot(renderer).map(Some);
+        }
+        while self.t < self.horizon {
+            let a = self.policy.try_act(self.obs.as_ref().expect("reset"))?;
+            self.t += 1;
+            let Ok(step) = self.env.step(&a) else { break };
+            self.success |= step.success;
+            self.obs = Some(step.obs);
+            let end = step.terminated || step.truncated || self.t == self.horizon;
+            if end || self.t.is_multiple_of(self.opts.stride) {
+                self.done = end;
+                return self.shoot(renderer).map(Some);
+            }
+        }
+        self.done = true;
+        Ok(None)
+    }
+
+    fn info(&self) -> EpisodeInfo {
+        let name = format!("seed {}", self.seed);
+        EpisodeInfo { name, length: self.t, success: self.success, frames: self.frames }
+    }
+}
+
+impl PolicyFilm<'_> {
+    fn shoot(&mut self, renderer: &mut Renderer) -> Result<Image, String> {
+        let cap = caption(&format!("seed {}", self.seed), self.t, self.horizon, self.success);
+        let data = self.env.inner_mut().data_mut();
+        let img = renderer.render(data, &self.opts.camera, Some(&cap)).map_err(|e| e.to_string());
+        self.frames += 1;
+        img
+    }
+}
+
+/// Films `seeds.len()` episodes of `policy` on `task` into the GIF `out`.
+fn film_policy(
+    policy: &Policy,
+    (task, horizon): (TaskKind, usize),
     seeds: &[u64],
     renderer: &mut Renderer,
     opts: &VideoOptions,
-) -> Result<Vec<(Clip, EpisodeInfo)>, String> {
-    let mut env = TaskEnv::new(task, horizon)?;
-    if env.obs_dim() != policy.obs_dim() {
+    out: &Path,
+) -> Result<VideoSummary, String> {
+    let probe = TaskEnv::new(task, horizon)?;
+    if probe.obs_dim() != policy.obs_dim() {
         return Err(format!(
             "the policy takes states of {} values, but {task}'s are {}: a policy of another task?",
             policy.obs_dim(),
-            env.obs_dim()
+            probe.obs_dim()
         ));
     }
-    seeds
-        .iter()
-        .map(|&s| film_policy_episode(&mut env, policy, (s, horizon), renderer, opts))
-        .collect()
+    let mut spare = Some(probe);
+    let make = |k: usize| -> Result<PolicyFilm, String> {
+        let env = match spare.take() {
+            Some(env) => env,
+            None => TaskEnv::new(task, horizon)?,
+        };
+        let (obs, t, success, frames, done) = (None, 0, false, 0, false);
+        Ok(PolicyFilm { env, policy, opts, seed: seeds[k], horizon, obs, t, success, frames, done })
+    };
+    stream(out, seeds.len(), make, renderer, opts)
 }
 
-/// Films demos `names` of `f` from their recorded states (no physics is run): one frame per
-/// state, every `stride`-th and the last, so at stride 1 a demo of T samples gives T frames.
-pub fn demo_clips(
+/// A demo filmed from its recorded states (no physics is run): one frame per state, every
+/// `stride`-th and the last, so at stride 1 a demo of T samples gives T frames.
+struct DemoFilm<'a> {
+    env: RobosuiteEnv,
+    states: envs::robomimic::Array2,
+    name: String,
+    opts: &'a VideoOptions,
+    t: usize,
+    success: bool,
+    frames: usize,
+}
+
+impl Film for DemoFilm<'_> {
+    fn next_frame(&mut self, renderer: &mut Renderer) -> Result<Option<Image>, String> {
+        let last = self.states.rows - 1;
+        while self.t <= last {
+            let t = self.t;
+            self.t += 1;
+            let g = format!("data/{}", self.name);
+            let data = self.env.data_mut();
+            data.set_state(self.states.row(t)).map_err(|e| format!("{g}/states[{t}]: {e}"))?;
+            data.forward().map_err(|e| format!("{g}/states[{t}]: {e}"))?;
+            self.success |= self.env.success();
+            if t.is_multiple_of(self.opts.stride) || t == last {
+                let cap = caption(&self.name, t, last, self.success);
+                let img = renderer.render(self.env.data_mut(), &self.opts.camera, Some(&cap));
+                self.frames += 1;
+                return img.map(Some).map_err(|e| e.to_string());
+            }
+        }
+        Ok(None)
+    }
+
+    fn info(&self) -> EpisodeInfo {
+        let (name, length) = (self.name.clone(), self.states.rows);
+        EpisodeInfo { name, length, success: self.success, frames: self.frames }
+    }
+}
+
+/// Films demos `names` of `f` into the GIF `out`.
+fn film_demos(
     f: &DemoFile,
     task: Option<TaskKind>,
     names: &[String],
     renderer: &mut Renderer,
     opts: &VideoOptions,
-) -> Result<Vec<(Clip, EpisodeInfo)>, String> {
+    out: &Path,
+) -> Result<VideoSummary, String> {
     let file = f.path();
     let check = crate::validate::check(f, task, Some(names));
     check.refuse(file, false)?;
     let task = check
         .task
         .ok_or_else(|| format!("{}: cannot tell the task; name it with --task", file.display()))?;
-    let mut env = RobosuiteEnv::new(EnvConfig::new(task)).map_err(|e| e.to_string())?;
-    let mut out = Vec::new();
-    for name in names {
-        let g = format!("data/{name}");
-        let states = crate::replay::start_demo(f, &mut env, name)?;
-        let (mut frames, mut success) = (Vec::new(), false);
-        let last = states.rows - 1;
-        for t in 0..states.rows {
-            let data = env.data_mut();
-            data.set_state(states.row(t)).map_err(|e| format!("{g}/states[{t}]: {e}"))?;
-            data.forward().map_err(|e| format!("{g}/states[{t}]: {e}"))?;
-            success |= env.success();
-            if t % opts.stride == 0 || t == last {
-                let cap = caption(name, t, last, success);
-                let img = renderer.render(env.data_mut(), &opts.camera, Some(&cap));
-                frames.push(img.map_err(|e| e.to_string())?);
-            }
-        }
-        let info =
-            EpisodeInfo { name: name.clone(), length: states.rows, success, frames: frames.len() };
-        out.push((Clip { frames, success }, info));
-    }
-    Ok(out)
+    let make = |k: usize| -> Result<DemoFilm, String> {
+        let mut env = RobosuiteEnv::new(EnvConfig::new(task)).map_err(|e| e.to_string())?;
+        let states = crate::replay::start_demo(f, &mut env, &names[k])?;
+        let name = names[k].clone();
+        Ok(DemoFilm { env, states, name, opts, t: 0, success: false, frames: 0 })
+    };
+    stream(out, names.len(), make, renderer, opts)
 }
 
-fn write(
+/// Writes `n` films (made by `make`) to the GIF `out` as their frames come: a sequence films
+/// one at a time, a grid all of them in step.
+fn stream<F: Film>(
     out: &Path,
-    clips: Vec<(Clip, EpisodeInfo)>,
+    n: usize,
+    mut make: impl FnMut(usize) -> Result<F, String>,
+    renderer: &mut Renderer,
     opts: &VideoOptions,
 ) -> Result<VideoSummary, String> {
-    let (clips, episodes): (Vec<Clip>, Vec<EpisodeInfo>) = clips.into_iter().unzip();
+    if n == 0 {
+        return Err(format!("{}: no episodes to film", out.display()));
+    }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    let frames = write_clips(out, &clips, opts.layout, control_rate_delay(opts.stride))?;
+    let err = |e: String| format!("{}: {e}", out.display());
+    let delay = control_rate_delay(opts.stride);
+    let cell = (opts.width, opts.height);
+    let hold = |last: bool| if last { HOLD_CS } else { delay };
+    let mut episodes = Vec::with_capacity(n);
+    let gif = match opts.layout {
+        Layout::Sequence => {
+            let mut gif = GifWriter::create(out, cell)?;
+            for k in 0..n {
+                let mut film = make(k)?;
+                let mut grid = GridComposer::new(1, 1, cell);
+                loop {
+                    let next = film.next_frame(renderer)?;
+                    let done = next.is_none();
+                    if let Some((canvas, last)) = grid.step(vec![next], &[film.info().success])? {
+                        gif.push(canvas, hold(last)).map_err(err)?;
+                    }
+                    if done {
+                        break;
+                    }
+                }
+                episodes.push(film.info());
+            }
+            gif
+        }
+        Layout::Grid { columns } => {
+            let mut films = (0..n).map(&mut make).collect::<Result<Vec<F>, String>>()?;
+            let mut grid = GridComposer::new(n, columns, cell);
+            let mut gif = GifWriter::create(out, grid.size())?;
+            loop {
+                let next =
+                    films.iter_mut().map(|f| f.next_frame(renderer)).collect::<Result<_, _>>()?;
+                let success: Vec<bool> = films.iter().map(|f| f.info().success).collect();
+                match grid.step(next, &success)? {
+                    Some((canvas, last)) => {
+                        gif.push(canvas, hold(last)).map_err(err)?;
+                        if last {
+                            break;
+                        }
+                    }
+                    None if films.iter().all(|f| f.info().frames == 0) => break,
+                    None => {}
+                }
+            }
+            episodes.extend(films.iter().map(Film::info));
+            gif
+        }
+    };
+    let frames = gif.frames();
+    if frames == 0 {
+        return Err(format!("{}: no frames to write", out.display()));
+    }
+    gif.finish().map_err(err)?.flush().map_err(|e| format!("{}: {e}", out.display()))?;
     Ok(VideoSummary { out: out.display().to_string(), frames, episodes })
 }
 
@@ -209,8 +322,7 @@ pub fn video_of_run(
     let cfg = run_config(run)?;
     let mut renderer = opts.renderer()?;
     let seeds: Vec<u64> = (0..episodes as u64).map(|i| seed + i).collect();
-    let clips = policy_clips(&policy, cfg.task, cfg.horizon, &seeds, &mut renderer, opts)?;
-    write(out, clips, opts)
+    film_policy(&policy, (cfg.task, cfg.horizon), &seeds, &mut renderer, opts, out)
 }
 
 /// The policy to film in `run`: the newest (`run` itself, a run or a policy directory), or the
@@ -269,8 +381,7 @@ pub fn video_of_demos(
         names.to_vec()
     };
     let mut renderer = opts.renderer()?;
-    let clips = demo_clips(&f, task, &names, &mut renderer, opts)?;
-    write(out, clips, opts)
+    film_demos(&f, task, &names, &mut renderer, opts, out)
 }
 
 /// `dgn train --video-every N`: at the first evaluation at or past each multiple of `every`
@@ -330,11 +441,10 @@ impl EvalVideos {
     ) -> Result<(PathBuf, Vec<EpisodeInfo>), String> {
         self.next = (step / self.every + 1) * self.every;
         let seeds = &seeds[..self.episodes.min(seeds.len())];
-        let clips =
-            policy_clips(policy, self.task, self.horizon, seeds, &mut self.renderer, &self.opts)?;
         std::fs::create_dir_all(&self.dir).map_err(|e| format!("{}: {e}", self.dir.display()))?;
         let gif = self.dir.join(format!("eval-step-{step:09}.gif"));
-        let summary = write(&gif, clips, &self.opts)?;
+        let task = (self.task, self.horizon);
+        let summary = film_policy(policy, task, seeds, &mut self.renderer, &self.opts, &gif)?;
         let json =
             serde_json::json!({ "step": step, "seeds": seeds, "episodes": summary.episodes });
         let side = gif.with_extension("json");

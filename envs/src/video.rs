@@ -5,6 +5,10 @@
 //! one holds its last frame. Every clip's last frame, and the frames it holds, get a coloured
 //! border: green for a success, red for a failure. The GIF plays at the control rate (20 Hz, 5
 //! centiseconds per frame) times the frame stride, and holds each end for a second.
+//!
+//! Frames stream: [`GridComposer`] lays out each time step as the clips' frames arrive and
+//! [`GifWriter`] encodes it at once, so a video holds the frames on screen, not all of them
+//! (a 500-frame 320×240 clip held whole is about 115 MB).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -80,49 +84,144 @@ fn frame_size(clips: &[Clip]) -> Result<(usize, usize), String> {
 /// The frames of `clips` laid out side by side: frame `t` of the result shows each clip at
 /// `min(t, len − 1)`. All frames of all clips must have one size.
 pub fn grid_frames(clips: &[Clip], columns: usize) -> Result<Vec<Image>, String> {
-    let (w, h) = frame_size(clips)?;
-    let n = clips.len();
-    let cols = if columns == 0 { n } else { columns.min(n) };
-    let rows = n.div_ceil(cols);
-    let (gw, gh) = (cols * w + (cols - 1) * GAP_PX, rows * h + (rows - 1) * GAP_PX);
+    let size = frame_size(clips)?;
+    let mut grid = GridComposer::new(clips.len(), columns, size);
+    let success: Vec<bool> = clips.iter().map(|c| c.success).collect();
     let len = clips.iter().map(|c| c.frames.len()).max().unwrap_or(0);
     let mut out = Vec::with_capacity(len);
-    let mut ended: Vec<Option<Image>> = vec![None; n];
-    for t in 0..len {
-        let mut canvas = Image::filled(gw, gh, GAP);
-        for (i, clip) in clips.iter().enumerate() {
-            let Some(last) = clip.frames.len().checked_sub(1) else { continue };
-            let cell = if t < last {
-                &clip.frames[t]
-            } else {
-                ended[i].get_or_insert_with(|| {
-                    let mut f = clip.frames[last].clone();
-                    f.frame(BORDER_PX, if clip.success { SUCCESS } else { FAILURE });
-                    f
-                })
-            };
-            canvas.blit(cell, (i % cols) * (w + GAP_PX), (i / cols) * (h + GAP_PX));
+    for t in 0..=len {
+        let next = clips.iter().map(|c| c.frames.get(t).cloned()).collect();
+        if let Some((canvas, _)) = grid.step(next, &success)? {
+            out.push(canvas);
         }
-        out.push(canvas);
     }
     Ok(out)
 }
 
-/// Writes `frames` (all of one size), each shown for its centiseconds, as a looping GIF.
-///
-/// After the first, each frame is stored as the rectangle that bounds its changes from the one
-/// before, drawn over it, with the unchanged pixels inside transparent: a rendered scene is
-/// mostly static, so this is several times smaller than full frames. Each rectangle gets its
-/// own palette.
-pub fn write_gif(out: &mut impl Write, frames: &[(Image, u16)]) -> Result<(), gif::EncodingError> {
-    let Some((first, _)) = frames.first() else { return Ok(()) };
-    let (w, h) = (first.width as u16, first.height as u16);
-    let mut enc = gif::Encoder::new(out, w, h, &[])?;
-    enc.set_repeat(gif::Repeat::Infinite)?;
-    let mut prev: Option<&Image> = None;
-    for (f, delay) in frames {
+/// Clips side by side, composed one time step behind their frames: a clip's last frame gets
+/// the border of its outcome, and only the next step tells that a frame was the last. Holds
+/// one frame per clip.
+pub struct GridComposer {
+    cols: usize,
+    cell: (usize, usize),
+    canvas: (usize, usize),
+    /// Each clip's frame at the current step (its bordered last frame once it has ended).
+    shown: Vec<Option<Image>>,
+    ended: Vec<bool>,
+    started: bool,
+}
+
+impl GridComposer {
+    /// `n` clips of `cell`-sized frames, `columns` per row (0: one row).
+    pub fn new(n: usize, columns: usize, cell: (usize, usize)) -> GridComposer {
+        let cols = if columns == 0 { n.max(1) } else { columns.min(n.max(1)) };
+        let rows = n.div_ceil(cols).max(1);
+        let canvas = (cols * cell.0 + (cols - 1) * GAP_PX, rows * cell.1 + (rows - 1) * GAP_PX);
+        GridComposer {
+            cols,
+            cell,
+            canvas,
+            shown: vec![None; n],
+            ended: vec![false; n],
+            started: false,
+        }
+    }
+
+    /// The canvas size in pixels.
+    pub fn size(&self) -> (usize, usize) {
+        self.canvas
+    }
+
+    /// Takes each clip's next frame (`None` once it has ended, `success[i]` saying how) and
+    /// returns the previous step's canvas, with whether it is the last (every clip ended).
+    pub fn step(
+        &mut self,
+        next: Vec<Option<Image>>,
+        success: &[bool],
+    ) -> Result<Option<(Image, bool)>, String> {
+        if next.len() != self.shown.len() {
+            return Err(format!("{} frames for a grid of {} clips", next.len(), self.shown.len()));
+        }
+        if let Some(f) = next.iter().flatten().find(|f| (f.width, f.height) != self.cell) {
+            let (w, h) = self.cell;
+            return Err(format!("frames of {w}x{h} and {}x{} in one GIF", f.width, f.height));
+        }
+        let last = next.iter().all(Option::is_none);
+        let out = match self.started {
+            false => None,
+            true => {
+                for (i, n) in next.iter().enumerate() {
+                    if let (None, false, Some(f)) = (n, self.ended[i], self.shown[i].as_mut()) {
+                        f.frame(BORDER_PX, if success[i] { SUCCESS } else { FAILURE });
+                        self.ended[i] = true;
+                    }
+                }
+                Some((self.compose(), last))
+            }
+        };
+        for (i, n) in next.into_iter().enumerate() {
+            if let Some(f) = n {
+                self.shown[i] = Some(f);
+            }
+        }
+        self.started = !last;
+        Ok(out)
+    }
+
+    fn compose(&self) -> Image {
+        let (w, h) = self.cell;
+        let mut canvas = Image::filled(self.canvas.0, self.canvas.1, GAP);
+        for (i, cell) in self.shown.iter().enumerate() {
+            if let Some(cell) = cell {
+                canvas.blit(cell, (i % self.cols) * (w + GAP_PX), (i / self.cols) * (h + GAP_PX));
+            }
+        }
+        canvas
+    }
+}
+
+/// A GIF written frame by frame: only the previous frame is kept, for the changed-rectangle
+/// encoding of [`write_gif`].
+pub struct GifWriter<W: Write> {
+    enc: gif::Encoder<W>,
+    prev: Option<Image>,
+    size: (usize, usize),
+    frames: usize,
+}
+
+impl GifWriter<BufWriter<File>> {
+    /// A GIF file at `path` of `size` frames. Errors name the file.
+    pub fn create(path: &Path, size: (usize, usize)) -> Result<Self, String> {
+        let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+        if size.0 > u16::MAX as usize || size.1 > u16::MAX as usize {
+            let (w, h) = size;
+            return Err(err(&format!("a {w}x{h} GIF is too large (65535 at most per side)")));
+        }
+        let file = File::create(path).map_err(|e| err(&e))?;
+        GifWriter::new(BufWriter::new(file), size).map_err(|e| err(&e))
+    }
+}
+
+impl<W: Write> GifWriter<W> {
+    pub fn new(out: W, size: (usize, usize)) -> Result<Self, String> {
+        let text = |e: gif::EncodingError| e.to_string();
+        let mut enc = gif::Encoder::new(out, size.0 as u16, size.1 as u16, &[]).map_err(text)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(text)?;
+        Ok(GifWriter { enc, prev: None, size, frames: 0 })
+    }
+
+    /// Encodes `f`, shown for `delay` centiseconds. After the first, a frame is stored as the
+    /// rectangle that bounds its changes from the one before, drawn over it, with the unchanged
+    /// pixels inside transparent: a rendered scene is mostly static, so this is several times
+    /// smaller than full frames. Each rectangle gets its own palette.
+    pub fn push(&mut self, f: Image, delay: u16) -> Result<(), String> {
+        let (w, h) = self.size;
+        if (f.width, f.height) != self.size {
+            return Err(format!("a {}x{} frame in a {w}x{h} GIF", f.width, f.height));
+        }
+        let prev = self.prev.as_ref();
         let (x0, y0, x1, y1) = match prev {
-            Some(p) => changed_box(p, f).unwrap_or((0, 0, 1, 1)),
+            Some(p) => changed_box(p, &f).unwrap_or((0, 0, 1, 1)),
             None => (0, 0, f.width, f.height),
         };
         // Inside the box, a pixel that did not change is transparent: the one drawn before
@@ -140,12 +239,34 @@ pub fn write_gif(out: &mut impl Write, frames: &[(Image, u16)]) -> Result<(), gi
         // NeuQuant at speed 10: a palette per rectangle.
         let (bw, bh) = ((x1 - x0) as u16, (y1 - y0) as u16);
         let mut frame = gif::Frame::from_rgba_speed(bw, bh, &mut rgba, 10);
-        (frame.left, frame.top, frame.delay) = (x0 as u16, y0 as u16, *delay);
+        (frame.left, frame.top, frame.delay) = (x0 as u16, y0 as u16, delay);
         frame.dispose = gif::DisposalMethod::Keep;
-        enc.write_frame(&frame)?;
-        prev = Some(f);
+        self.enc.write_frame(&frame).map_err(|e| e.to_string())?;
+        self.prev = Some(f);
+        self.frames += 1;
+        Ok(())
     }
-    Ok(())
+
+    /// Frames written so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Ends the GIF and hands back the writer.
+    pub fn finish(self) -> Result<W, String> {
+        self.enc.into_inner().map_err(|e| e.to_string())
+    }
+}
+
+/// Writes `frames` (all of one size), each shown for its centiseconds, as a looping GIF (see
+/// [`GifWriter::push`]).
+pub fn write_gif(out: &mut impl Write, frames: &[(Image, u16)]) -> Result<(), String> {
+    let Some((first, _)) = frames.first() else { return Ok(()) };
+    let mut w = GifWriter::new(out, (first.width, first.height))?;
+    for (f, delay) in frames {
+        w.push(f.clone(), *delay)?;
+    }
+    w.finish().map(|_| ())
 }
 
 /// The half-open pixel box `(x0, y0, x1, y1)` where `b` differs from `a`, if anywhere.
@@ -236,6 +357,32 @@ mod tests {
         assert_eq!(g.iter().map(|(_, d)| *d).collect::<Vec<_>>(), [5, 5, HOLD_CS]);
         assert_eq!(control_rate_delay(1), 5);
         assert_eq!(control_rate_delay(3), 15);
+    }
+
+    /// Frames pushed one by one as they come make the same file as the whole clips written at
+    /// once, and a frame of another size is refused rather than encoded.
+    #[test]
+    fn a_streamed_gif_is_the_whole_one_byte_for_byte() {
+        let clips = [clip(4, 100, true), clip(2, 50, false), clip(3, 150, true)];
+        let mut whole = Vec::new();
+        write_gif(&mut whole, &compose(&clips, Layout::Grid { columns: 2 }, 5).unwrap()).unwrap();
+        let mut grid = GridComposer::new(3, 2, (12, 10));
+        let mut gif = GifWriter::new(Vec::new(), grid.size()).unwrap();
+        let success = [true, false, true];
+        for t in 0..=4 {
+            let next = clips.iter().map(|c| c.frames.get(t).cloned()).collect();
+            if let Some((canvas, last)) = grid.step(next, &success).unwrap() {
+                gif.push(canvas, if last { HOLD_CS } else { 5 }).unwrap();
+            }
+        }
+        assert_eq!(gif.frames(), 4);
+        assert_eq!(gif.finish().unwrap(), whole);
+        let mut gif = GifWriter::new(Vec::new(), (12, 10)).unwrap();
+        let e = gif.push(Image::filled(9, 10, [0; 3]), 5).unwrap_err();
+        assert_eq!(e, "a 9x10 frame in a 12x10 GIF");
+        let e = GridComposer::new(1, 1, (12, 10))
+            .step(vec![Some(Image::filled(9, 10, [0; 3]))], &[true]);
+        assert_eq!(e.unwrap_err(), "frames of 12x10 and 9x10 in one GIF");
     }
 
     #[test]
