@@ -721,6 +721,66 @@ fn replay(
 /// `dgn train`: resolves the config as the command line does (`config` file, else the shipped
 /// one for task/algo/preset; then `overrides` as `--set KEY=VALUE`), runs it into `out`, and
 /// returns the text success curve the command line prints. Progress goes to stderr.
+/// The unwinding payload that stops a run for a pending Python signal (Ctrl-C).
+struct Interrupted;
+
+/// `dgn train`'s progress observer, which also stops the run when Python has a signal to
+/// deliver: dgn-core's loop has no way to be asked to stop, so the observer unwinds out of it,
+/// which leaves the run directory as a kill would (its last checkpoint; `resume=True` goes on).
+struct Interruptible<'a, O> {
+    inner: O,
+    interrupt: &'a Mutex<Option<PyErr>>,
+}
+
+impl<O> Interruptible<'_, O> {
+    fn check(&self) {
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            *lock(self.interrupt) = Some(e);
+            std::panic::resume_unwind(Box::new(Interrupted));
+        }
+    }
+}
+
+impl<O: dgn_core::Observer> dgn_core::Observer for Interruptible<'_, O> {
+    fn started(&mut self, cfg: &dgn_core::TrainConfig, from_step: u64) {
+        self.inner.started(cfg, from_step);
+        self.check();
+    }
+    fn pretrain(&mut self, phase: &str, done: usize, total: usize) {
+        self.inner.pretrain(phase, done, total);
+        self.check();
+    }
+    fn pretrain_eval(&mut self, phase: &str, row: &dgn_core::report::EvalRow) {
+        self.inner.pretrain_eval(phase, row);
+    }
+    fn warmup(&mut self, done: usize, total: usize) {
+        self.inner.warmup(done, total);
+        self.check();
+    }
+    fn episode(&mut self, row: &dgn_core::report::EpisodeRow) {
+        self.inner.episode(row);
+        self.check();
+    }
+    fn eval(&mut self, row: &dgn_core::report::EvalRow) {
+        self.inner.eval(row);
+    }
+    fn eval_policy(&mut self, step: u64, policy: &dgn_core::Policy, seeds: &[u64]) {
+        self.inner.eval_policy(step, policy, seeds);
+    }
+    fn refit(&mut self, step: u64, stats: &dgn_core::report::RefitStats) {
+        self.inner.refit(step, stats);
+    }
+    fn checkpoint(&mut self, step: u64, dir: &Path) {
+        self.inner.checkpoint(step, dir);
+    }
+    fn env_error(&mut self, during: &str, error: &dgn_core::EnvError) {
+        self.inner.env_error(during, error);
+    }
+    fn note(&mut self, msg: &str) {
+        self.inner.note(msg);
+    }
+}
+
 #[pyfunction]
 #[pyo3(signature = (out, config=None, task=None, algo=None, preset=None, overrides=Vec::new(), resume=false, quiet=false))]
 #[allow(clippy::too_many_arguments)]
@@ -765,11 +825,23 @@ fn train(
             )));
         }
         eprintln!("run directory {}", out.display());
-        let summary = py.detach(|| {
-            let mut obs = dgn_rs::train::ProgressObserver::new(!quiet).with_task(cfg.task);
-            dgn_core::tune_allocator();
-            dgn_rs::train::run(&cfg, &out, resume, &mut obs)
-        });
+        let interrupt = Mutex::new(None);
+        let summary = catch_unwind(AssertUnwindSafe(|| {
+            py.detach(|| {
+                let progress = dgn_rs::train::ProgressObserver::new(!quiet).with_task(cfg.task);
+                let mut obs = Interruptible { inner: progress, interrupt: &interrupt };
+                dgn_core::tune_allocator();
+                dgn_rs::train::run(&cfg, &out, resume, &mut obs)
+            })
+        }));
+        let summary = match summary {
+            Ok(s) => s,
+            Err(payload) if payload.is::<Interrupted>() => {
+                let err = lock(&interrupt).take();
+                return Err(err.unwrap_or_else(|| runtime_err("training interrupted")));
+            }
+            Err(payload) => std::panic::resume_unwind(payload),
+        };
         let summary = summary.map_err(runtime_err)?;
         Ok(dgn_rs::train::success_curve(&summary.evals))
     })

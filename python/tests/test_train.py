@@ -1,6 +1,10 @@
 """`dgn_rs.train` runs `dgn train`'s loop: the same config gives the same CSVs and policy."""
 
 import csv
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -89,3 +93,35 @@ def test_a_finished_run_directory_is_refused(runs):
     _, py, _ = runs
     with pytest.raises(ValueError, match="already holds a run"):
         dgn_rs.train({"steps": 60}, py)
+
+
+def test_a_run_from_a_config_file_matches_and_ctrl_c_stops_a_run(runs, tmp_path):
+    cli, py, _ = runs
+    # The run's own config.toml as `config`: the same run again.
+    dgn_rs.train(py / "config.toml", tmp_path / "again", quiet=True)
+    assert _rows(tmp_path / "again" / "eval.csv") == _rows(cli / "eval.csv")
+    # Ctrl-C (SIGINT) during a long run raises KeyboardInterrupt at the next episode's end and
+    # leaves the run as a kill would: no DONE.
+    run = tmp_path / "interrupted"
+    script = (
+        "import dgn_rs, sys\n"
+        f"dgn_rs.train({{'task': 'lift', 'steps': 1_000_000, 'eval_every': 1_000_000, "
+        f"'eval_episodes': 1, 'threads': 1, 'demos': {{'path': {str(DEMOS)!r}, 'num': 2}}, "
+        f"**{SETS!r}}}, {str(run)!r})\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
+    seen = []
+    for line in p.stderr:
+        seen.append(line)
+        if line.startswith("eval step"):
+            break
+    assert seen and seen[-1].startswith("eval step"), "".join(seen)
+    time.sleep(1.0)
+    p.send_signal(signal.SIGINT)
+    try:
+        rest = p.communicate(timeout=60)[1]
+    except subprocess.TimeoutExpired:
+        p.kill()
+        pytest.fail("the run did not stop within 60 s of SIGINT")
+    assert p.returncode != 0 and "KeyboardInterrupt" in rest, rest
+    assert (run / "config.toml").exists() and not (run / "DONE").exists()
