@@ -93,6 +93,12 @@ def test_a_finished_run_directory_is_refused(runs):
     _, py, _ = runs
     with pytest.raises(ValueError, match="already holds a run"):
         dgn_rs.train({"steps": 60}, py)
+    # resume=True of a finished run is a no-op that keeps its logs and returns its policy.
+    before = (py / "eval.csv").read_text()
+    policy = dgn_rs.train(out=py, resume=True, quiet=True)
+    assert (py / "eval.csv").read_text() == before and policy.obs_dim == 57
+    with pytest.raises(ValueError, match="resume=True continues"):
+        dgn_rs.train({"task": "can"}, py, resume=True)
 
 
 def test_a_run_from_a_config_file_matches_and_ctrl_c_stops_a_run(runs, tmp_path):
