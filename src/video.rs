@@ -374,6 +374,12 @@ pub fn video_of_demos(
     opts: &VideoOptions,
     out: &Path,
 ) -> Result<VideoSummary, String> {
+    if names.iter().any(|n| n.trim().is_empty()) {
+        return Err(format!(
+            "--demo {:?}: an empty demo name (give names such as demo_0,demo_3)",
+            names.join(",")
+        ));
+    }
     let f = DemoFile::open(file).map_err(|e| e.to_string())?;
     let names: Vec<String> = if names.is_empty() {
         f.demos().map_err(|e| e.to_string())?.into_iter().take(episodes).collect()

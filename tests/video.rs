@@ -91,25 +91,93 @@ fn a_demo_files_video_has_each_demos_length_in_frames() {
     assert_eq!(gif_frames(&grid), (expect, 64 + 4 + 64, 48));
 }
 
+/// Bad `dgn video` input, from the command line and on disk: usage errors exit 2 with clap's
+/// message; everything else exits 1 naming the file, flag or value, and nothing panics.
 #[test]
 fn video_errors_are_clear() {
     let out = tmp("video", "err.gif");
     let out = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 5] = [
-        (&["--demos", DEMOS, "--camera", "front"], "no camera named \"front\"; it has: frontview"),
-        (&["--demos", DEMOS, "--size", "10x10"], "expected WIDTHxHEIGHT"),
-        (&["--demos", DEMOS, "--demo", "demo_999"], "demo_999"),
-        (&["--demos", "tests/fixtures/no-such.hdf5"], "no-such.hdf5"),
-        (&["/nonexistent/run"], "/nonexistent/run"),
+    // A tiny run whose policy we can then damage, and that kept no per-checkpoint policies.
+    let run = tmp("video", "err-run");
+    let _ = std::fs::remove_dir_all(&run);
+    let r = run.to_str().unwrap();
+    let (code, _, stderr) = dgn(&[
+        "train",
+        "--task",
+        "lift",
+        "--algo",
+        "rlpd",
+        "--preset",
+        "cpu",
+        "--steps",
+        "30",
+        "--eval-every",
+        "30",
+        "--eval-episodes",
+        "1",
+        "--threads",
+        "1",
+        "--demos",
+        DEMOS,
+        "--num-demos",
+        "2",
+        "--quiet",
+        "--out",
+        r,
+        "--set",
+        "warmup_episodes=1",
+        "--set",
+        "hidden=32",
+        "--set",
+        "td3.batch_size=32",
+        "--set",
+        "horizon=25",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let damaged = tmp("video", "err-damaged");
+    let _ = std::fs::remove_dir_all(&damaged);
+    std::fs::create_dir_all(&damaged).unwrap();
+    for f in std::fs::read_dir(run.join("policy")).unwrap() {
+        let f = f.unwrap();
+        std::fs::copy(f.path(), damaged.join(f.file_name())).unwrap();
+    }
+    let actor = damaged.join("actor.bpk");
+    let mut bytes = std::fs::read(&actor).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x40;
+    std::fs::write(&actor, bytes).unwrap();
+    let d = damaged.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
+        (
+            vec!["--demos", DEMOS, "--camera", "front"],
+            1,
+            "no camera named \"front\"; it has: frontview",
+        ),
+        (vec!["--demos", DEMOS, "--size", "10x10"], 2, "expected WIDTHxHEIGHT"),
+        (vec!["--demos", DEMOS, "--size", "320by240"], 2, "expected WIDTHxHEIGHT"),
+        (vec!["--demos", DEMOS, "--stride", "0"], 2, "0 is not in 1..=100"),
+        (vec!["--demos", DEMOS, "--msaa", "99"], 2, "--msaa"),
+        (vec!["--demos", DEMOS, "--demo", "demo_999"], 1, "demo_999"),
+        (vec!["--demos", DEMOS, "--episodes", "0"], 2, "0 is not in 1..=64"),
+        (vec!["--demos", DEMOS, "--demo", "demo_0,"], 1, "an empty demo name"),
+        (vec!["--demos", DEMOS, "--look", "neon"], 2, "--look"),
+        (vec!["--demos", "tests/fixtures/no-such.hdf5"], 1, "no-such.hdf5"),
+        (vec!["/nonexistent/run"], 1, "/nonexistent/run"),
+        (vec![r, "--checkpoint", "500"], 1, "no policy kept for checkpoint 500"),
+        (vec![r, "--episodes", "65"], 2, "65 is not in 1..=64"),
+        (vec![d], 1, "actor.bpk: CRC-32"),
     ];
-    for (args, needle) in cases {
+    for (args, want, needle) in cases {
         let mut all = vec!["video"];
-        all.extend_from_slice(args);
+        all.extend_from_slice(&args);
         all.extend_from_slice(&["-o", out]);
         let (code, _, stderr) = dgn(&all);
-        assert_ne!(code, 0, "{args:?} succeeded");
+        assert_eq!(code, want, "{args:?}: {stderr}");
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    for dir in [run, damaged] {
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }
 
