@@ -127,8 +127,8 @@ pub fn verdict_table(runs: &[Run], reference: Option<&str>) -> Result<String, St
         let ref_auc: Vec<f64> = ref_seeds.iter().map(|s| s.auc).collect();
         writeln!(md, "\n### {task}: against {reference}, budget {budget} steps\n").unwrap();
         md += "| method | seeds at budget | area (%) | final (%) | first ≥ 80 % per seed | \
-               Δ area vs reference (pp) [95 % CI] | reading |\n";
-        md += "|:--|--:|--:|--:|:--|:--|:--|\n";
+               first ≥ 80 % mean ± s.e. | Δ area vs reference (pp) [95 % CI] | reading |\n";
+        md += "|:--|--:|--:|--:|:--|--:|:--|:--|\n";
         for label in &labels {
             let (seeds, short) = seeds_of(label);
             let aucs: Vec<f64> = seeds.iter().map(|s| s.auc).collect();
@@ -160,16 +160,37 @@ pub fn verdict_table(runs: &[Run], reference: Option<&str>) -> Result<String, St
             };
             writeln!(
                 md,
-                "| {} | {n} | {} | {} | {} | {delta} | {reading} |",
+                "| {} | {n} | {} | {} | {} | {} | {delta} | {reading} |",
                 label.replace('|', "\\|"),
                 pct(&aucs),
                 pct(&finals),
                 if firsts.is_empty() { "–".into() } else { firsts.join(", ") },
+                first_mean(&seeds, budget),
             )
             .unwrap();
         }
     }
     Ok(md)
+}
+
+/// The seeds' first steps at the threshold, mean ± s.e., a seed that never got there counted at
+/// the budget: then the mean is a lower bound, marked `≥`, with the censored count.
+fn first_mean(seeds: &[SeedStats], budget: u64) -> String {
+    if seeds.is_empty() {
+        return "–".into();
+    }
+    let steps: Vec<f64> =
+        seeds.iter().map(|s| s.first_at_threshold.unwrap_or(budget) as f64).collect();
+    let censored = seeds.iter().filter(|s| s.first_at_threshold.is_none()).count();
+    let (m, se) = mean_se(&steps);
+    let mut out = if censored > 0 { format!("≥ {m:.0}") } else { format!("{m:.0}") };
+    if se.is_finite() {
+        write!(out, " ± {se:.0}").unwrap();
+    }
+    if censored > 0 {
+        write!(out, " ({censored} censored at {budget})").unwrap();
+    }
+    out
 }
 
 fn pct(values: &[f64]) -> String {
@@ -347,7 +368,13 @@ mod tests {
         let md = verdict_table(&runs, None).unwrap();
         assert!(md.contains("### lift: against DGN, budget 200 steps"), "{md}");
         assert!(md.contains("| RLPD | 2 (+1 unfinished, left out) |"), "{md}");
-        assert!(md.contains("| 100, 100 |") && md.contains("| > 200, > 200 |"), "{md}");
+        assert!(md.contains("| 100, 100 | 100 ± 0 |"), "{md}");
+        assert!(md.contains("| > 200, > 200 | ≥ 200 ± 0 (2 censored at 200) |"), "{md}");
+        let mixed = [
+            SeedStats { first_at_threshold: Some(100), ..s.clone() },
+            SeedStats { first_at_threshold: None, ..s.clone() },
+        ];
+        assert_eq!(first_mean(&mixed, 300), "≥ 200 ± 100 (1 censored at 300)");
         assert!(md.contains("DGN > RLPD"), "{md}");
         let e = verdict_table(&runs, Some("IQL")).unwrap_err();
         assert!(e.contains("--reference \"IQL\"") && e.contains("DGN, RLPD"), "{e}");
