@@ -6,7 +6,7 @@
 
 use std::fmt::Write;
 
-use crate::plot::{mean_se, task_order, Run};
+use crate::curves::{aggregate, mean_se, task_order, Run};
 
 /// The success level of the per-seed "first step" column.
 pub const THRESHOLD: f64 = 0.8;
@@ -86,7 +86,7 @@ impl Welch {
 /// `reference` (default: each task's first method). Seeds that stop short of the panel's last
 /// evaluation step are left out of the areas, and counted.
 pub fn verdict_table(runs: &[Run], reference: Option<&str>) -> Result<String, String> {
-    let curves = crate::plot::aggregate(runs);
+    let curves = aggregate(runs);
     let mut md = format!(
         "\nPer seed: area = the run's average success rate (trapezoidal area under its curve over \
          the budget); first ≥ {:.0} % = each seed's first evaluation there (> budget: never). \
