@@ -546,3 +546,194 @@ fn tool_hang_robosuite_order_replays_to_rounding() {
         &[("demo_2", 36, 3e-13), ("demo_3", 60, 1.5e-12), ("demo_4", 40, 1e-13)],
     );
 }
+
+/// One episode's replay of a contact-free fixture: the robot's state error (arm and finger qpos
+/// and qvel) and every `robot0_*` observation's error per env step, the whole state's error, and
+/// the smallest robot–object distance the recorder measured.
+#[derive(Debug)]
+struct RobotReplay {
+    demo: String,
+    policy: String,
+    robot_state: Vec<f64>,
+    all_state: f64,
+    robot_obs: Vec<f64>,
+    worst_key: String,
+    min_dist: f64,
+}
+
+/// Replays every episode of `file` in `physics` order, tracking the robot (state indices
+/// `robot`) and every `robot0_*` observation key.
+fn replay_robot(
+    task: TaskKind,
+    file: &str,
+    robot: &[usize],
+    physics: PhysicsOrder,
+) -> Vec<RobotReplay> {
+    let f = DemoFile::open(fixture(file)).unwrap();
+    let mut env = fixture_env(task, physics);
+    let mut out = Vec::new();
+    for d in f.demos().unwrap() {
+        let Started { group, states, actions, keys, recorded, .. } =
+            start_episode(&f, &mut env, &d);
+        let policy = f.attr_string(&group, "policy").unwrap();
+        let min_dist = f.array(&format!("{group}/min_dist")).unwrap().data;
+        let min_dist = min_dist.into_iter().fold(f64::MAX, f64::min);
+        let (mut robot_state, mut robot_obs, mut all_state) = (Vec::new(), Vec::new(), 0.0f64);
+        let mut worst = (0.0f64, String::new());
+        for t in 0..actions.rows {
+            let o = env.step(actions.row(t)).unwrap().obs;
+            let (s, r) = (env.state(), states.row(t + 1));
+            robot_state.push(robot.iter().map(|&i| (s[i] - r[i]).abs()).fold(0.0, f64::max));
+            all_state = all_state.max(max_abs(&s[1..], &r[1..]));
+            let mut e_t = 0.0f64;
+            for (k, rec) in keys.iter().zip(&recorded).filter(|(k, _)| k.starts_with("robot0_")) {
+                let e = max_abs(o.get(k).unwrap(), rec.row(t + 1));
+                e_t = e_t.max(e);
+                if e > worst.0 {
+                    worst = (e, k.clone());
+                }
+            }
+            robot_obs.push(e_t);
+        }
+        out.push(RobotReplay {
+            demo: d,
+            policy,
+            robot_state,
+            all_state,
+            robot_obs,
+            worst_key: worst.1,
+            min_dist,
+        });
+    }
+    out
+}
+
+/// Contact-free ToolHang episodes recorded by robosuite 1.4.1 whose gripper passes within
+/// millimetres of the tool and the frame without touching them
+/// (`parity/tool_hang_near.hdf5`, tools/record_tool_hang_near_misses.py: no contact of any robot
+/// geom, with an object, the table or another robot geom, in robosuite's `sim.data.contact` at
+/// any substep). In robosuite's physics
+/// order they must replay to rounding over whole episodes: the robot's state and every `robot0_*`
+/// observation within 1e-9 (issue 26 §2). Measured (80 steps each; robot state / robot0_* obs,
+/// worst key robot0_joint_vel in every episode): skim_tool_open 5.8e-15 / 5.7e-15,
+/// skim_tool_half_closed 6.8e-15 / 6.4e-15, skim_frame 5.9e-15 / 5.5e-15, skim_frame_tip_to_tool
+/// 7.4e-15 / 7.3e-15, skim_tool_hole2_to_grip 6.9e-15 / 6.5e-15; the whole state (robot, stand,
+/// frame, tool) as the robot's. They are also bit-identical to MuJoCo run alone
+/// (`tool_hang_robosuite_order_is_stock_mujoco_bit_for_bit`).
+///
+/// Not in this set, because it is not contact-free: an episode whose empty gripper closes fully
+/// while skimming the tool, so that the finger pads touch each other (a robot self-contact,
+/// box–box), replays to 2e-15 until the pads first touch and then jumps to 4.5e-6 within that
+/// step (1.0e-5 state, 1.9e-5 robot0_gripper_qvel over 80 steps). robosuite's 2.3.2 has the same
+/// pad contact there (dist −1.37e-6); the replay is unchanged with the sim layer's shortcuts off
+/// and the contact-filter callback unset, i.e. the difference is MuJoCo 2.2.2's vs 2.3.2's
+/// handling of that contact, not this crate.
+#[test]
+fn tool_hang_near_misses_replay_in_robosuite_order() {
+    let robot = state_indices(30, 0..9, 0..9);
+    let runs = replay_robot(
+        TaskKind::ToolHang,
+        "parity/tool_hang_near.hdf5",
+        &robot,
+        PhysicsOrder::Robosuite,
+    );
+    for r in &runs {
+        let (s, o) = (max_of(&r.robot_state), max_of(&r.robot_obs));
+        let first = r.robot_state.iter().position(|&e| e > 1e-12);
+        eprintln!(
+            "{} {}: robot state {s:.3e} (first step > 1e-12: {first:?}), robot0_* obs {o:.3e} \
+             ({}), whole state {:.3e}; closest pass {:.2} mm",
+            r.demo,
+            r.policy,
+            r.worst_key,
+            r.all_state,
+            r.min_dist * 1e3
+        );
+    }
+    assert_eq!(runs.len(), 5);
+    // Close passes (the recorder's upper bounds on the robot–object distance, measured 2.46 /
+    // 1.09 / 4.17 / 0.78 / 1.93 mm): every episode within 5 mm, one within 1 mm.
+    assert!(runs.iter().all(|r| r.min_dist > 0.0 && r.min_dist < 5e-3));
+    assert!(runs.iter().any(|r| r.min_dist < 1e-3));
+    for r in &runs {
+        let (s, o) = (max_of(&r.robot_state), max_of(&r.robot_obs));
+        assert!(s < 1e-9, "{} {}: robot state {s:.3e}", r.demo, r.policy);
+        assert!(o < 1e-9, "{} {}: {} {o:.3e}", r.demo, r.policy, r.worst_key);
+        assert!(r.all_state < 1e-13, "{} {}: state {:.3e}", r.demo, r.policy, r.all_state);
+    }
+}
+
+/// Bit patterns of what an episode carries from step to step or reports: time, qpos, qvel, the
+/// solver warm start, the controls, the contact count and every observation.
+fn step_bits(env: &RobosuiteEnv, obs: &Obs) -> Vec<u64> {
+    let d = env.data();
+    let mut v: Vec<u64> = env.state().iter().map(|x| x.to_bits()).collect();
+    v.extend(d.qacc_warmstart().iter().map(|x| x.to_bits()));
+    v.extend(d.ctrl().iter().map(|x| x.to_bits()));
+    v.push(d.ncon() as u64);
+    for (_, o) in obs.iter() {
+        v.extend(o.iter().map(|x| x.to_bits()));
+    }
+    v
+}
+
+/// robosuite's physics order is stock MuJoCo, bit for bit, on every recorded ToolHang episode
+/// (issue 26 §2): each episode replays in `PhysicsOrder::Robosuite` on the env's own model of its
+/// `model_file` (fluid forces outside `mj_passive`, sensor stage off, separated box–mesh and
+/// mesh–mesh pairs skipped by the contact filter: `compile_scene`) and on the same XML compiled
+/// by MuJoCo alone (its own fluid model and sensors, the model not opted in to the filter's
+/// shortcut), with identical state, warm start, controls, contact count and observations after
+/// every step. The episodes: the grasps and pushes of `tool_hang.hdf5` (robot–object contacts
+/// from step 27) and the near misses of `tool_hang_near.hdf5` (fingers within ~1 mm of the tool
+/// and the frame). MuJoCo's built-in contact filter itself is compared with the sim
+/// layer's transcription, which both models here go through, in `fast_statistics.rs`
+/// (`exact_shortcuts_are_bit_identical` unsets the process-wide callback; this binary's tests run
+/// in parallel, so it is left alone here). Measured: bit-identical throughout.
+#[test]
+fn tool_hang_robosuite_order_is_stock_mujoco_bit_for_bit() {
+    use envs::sim::xml::{rewrite, Action};
+    let assets = envs::assets_dir();
+    for file in ["parity/tool_hang.hdf5", "parity/tool_hang_near.hdf5"] {
+        let f = DemoFile::open(fixture(file)).unwrap();
+        let mut ours = fixture_env(TaskKind::ToolHang, PhysicsOrder::Robosuite);
+        let cfg = ours.config().clone();
+        for d in f.demos().unwrap() {
+            let Started { group: g, mode, states, actions, obs0, .. } =
+                start_episode(&f, &mut ours, &d);
+            let m = ours.model();
+            assert!(m.fluid_taken_over() && !m.sensors_enabled() && m.skips_separated_mesh_pairs());
+            // The XML reset_to_with compiles (assets remapped, the env's capacity), by MuJoCo alone.
+            let xml = f.attr_string(&g, "model_file").unwrap();
+            let adapted = envs::foreign::adapt(&xml, &assets, &g).unwrap();
+            let adapted = rewrite(&adapted, &g, |el| {
+                if el.name == "size" {
+                    el.set("nconmax", cfg.nconmax.to_string());
+                    el.set("njmax", cfg.njmax.to_string());
+                }
+                Ok(Action::Keep)
+            })
+            .unwrap();
+            let stock = envs::sim::Model::from_xml_str(&adapted, &assets, &g).unwrap();
+            assert!(!stock.fluid_taken_over() && stock.sensors_enabled());
+            assert!(!stock.skips_separated_mesh_pairs());
+            let mut theirs =
+                RobosuiteEnv::with_model(cfg.clone(), std::sync::Arc::new(stock)).unwrap();
+            let cj = f.array(&format!("{g}/controller_initial_joint")).unwrap();
+            let pose: [f64; 7] = std::array::from_fn(|i| cj.data[i]);
+            let start =
+                if mode == "noisy" { ReplayStart::noisy(pose) } else { ReplayStart::robomimic() };
+            let o = theirs.reset_to_with(states.row(0), None, start).unwrap();
+            assert_eq!(step_bits(&ours, &obs0), step_bits(&theirs, &o), "{file} {d}: reset");
+            for t in 0..actions.rows {
+                let a = ours.step(actions.row(t)).unwrap();
+                let b = theirs.step(actions.row(t)).unwrap();
+                assert_eq!(
+                    step_bits(&ours, &a.obs),
+                    step_bits(&theirs, &b.obs),
+                    "{file} {d}: robosuite order differs from stock MuJoCo after step {t}"
+                );
+            }
+            eprintln!("{file} {d}: {} steps bit-identical to stock MuJoCo", actions.rows);
+        }
+    }
+}
