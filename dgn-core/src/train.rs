@@ -107,6 +107,16 @@ pub enum TrainError {
         /// The last failure.
         last: EnvError,
     },
+    /// [`Observer::should_stop`] asked the run to stop (a Ctrl-C, a time limit). In the RL loop
+    /// the run stopped at an episode's end, after a checkpoint: `resume` continues it exactly.
+    /// In pretraining or warm-up, which resume does not checkpoint, it starts over.
+    #[error("stopped at env step {step}, as the caller asked{}", if *.checkpointed { "; the checkpoint there resumes the run" } else { " (before the RL loop: a resume starts the run over)" })]
+    Stopped {
+        /// The env step reached.
+        step: u64,
+        /// Whether a checkpoint was written at `step`.
+        checkpointed: bool,
+    },
 }
 
 impl EnvFailures {
@@ -282,6 +292,20 @@ pub trait Observer {
     /// Something the run chose for itself that its caller should know, such as burn's learner
     /// standing in for the fused one on a GPU.
     fn note(&mut self, msg: &str) {}
+    /// Asked at each training episode's end and at each progress report of pretraining and
+    /// warm-up: `true` stops the run there with [`TrainError::Stopped`] (checkpointed first in
+    /// the RL loop), so a caller can stop cleanly instead of killing the process.
+    fn should_stop(&mut self) -> bool {
+        false
+    }
+}
+
+/// [`TrainError::Stopped`] before the RL loop, where nothing is checkpointed.
+fn stop_if_asked(observer: &mut dyn Observer) -> Result<(), TrainError> {
+    match observer.should_stop() {
+        true => Err(TrainError::Stopped { step: 0, checkpointed: false }),
+        false => Ok(()),
+    }
 }
 
 /// Reports nothing.
@@ -384,6 +408,9 @@ pub fn train_with_extra_keys<F: EnvFactory>(
                 run.c.env_failures.failed(cfg.max_consecutive_env_failures, e, during, observer)?;
             }
             run.checkpoint_if_due(observer)?;
+            if observer.should_stop() {
+                return Err(run.stop(observer));
+            }
         }
     }
     run.timings.wall = loop_start.elapsed();
@@ -660,6 +687,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                         r.pretrain_step(&b);
                         if k % 500 == 499 {
                             observer.pretrain("rft", epoch * len + k + 1, epochs * len);
+                            stop_if_asked(observer)?;
                         }
                     }
                     let policy = EvalPolicy::Mean(r.td3.actor_eval().clone());
@@ -703,6 +731,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                     let s = q.update(&b, &mut rng);
                     if k % 500 == 499 {
                         observer.pretrain("iql", k + 1, n);
+                        stop_if_asked(observer)?;
                         diag_rows(k + 1, q, Some(&s))?;
                     }
                     if let Some(log) = log.as_mut().filter(|_| (k + 1) % every == 0) {
@@ -757,6 +786,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
                 None => f.streak = 0,
             }
             observer.warmup(k + 1, n);
+            stop_if_asked(observer)?;
         }
         Ok(())
     }
@@ -962,6 +992,10 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         {
             return Ok(());
         }
+        self.checkpoint(observer)
+    }
+
+    fn checkpoint(&mut self, observer: &mut dyn Observer) -> Result<(), TrainError> {
         let t0 = Instant::now();
         self.c.wall_s = self.wall();
         let root = self.out.join("checkpoints");
@@ -972,6 +1006,18 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         self.last_ckpt = self.c.step;
         self.timings.checkpoint += t0.elapsed();
         Ok(())
+    }
+
+    /// Stops at this episode's end, asked to: a checkpoint here (unless one was just written)
+    /// so that a resume goes on from this step.
+    fn stop(&mut self, observer: &mut dyn Observer) -> TrainError {
+        let step = self.c.step;
+        if self.last_ckpt != step {
+            if let Err(e) = self.checkpoint(observer) {
+                return e;
+            }
+        }
+        TrainError::Stopped { step, checkpointed: true }
     }
 
     /// The agent's deterministic policy (see [`Policy`]).
@@ -1154,6 +1200,7 @@ fn behaviour_cloning<F: EnvFactory>(
             learner.step(bc, &obs, &act, bc.batch_size, &mut rng);
             if step % 500 == 499 {
                 observer.pretrain("bc", step + 1, total);
+                stop_if_asked(observer)?;
             }
         }
         let policy = learner.policy(&plain);

@@ -1394,3 +1394,55 @@ fn the_loop_times_its_parts_within_its_wall_time() {
     assert!(t.overhead_ratio() >= 1.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Stops when asked, at the first episode's end at or past `at` (0: at once, in warm-up).
+struct StopAt {
+    at: u64,
+    step: u64,
+    asked: usize,
+}
+
+impl Observer for StopAt {
+    fn episode(&mut self, row: &dgn_core::report::EpisodeRow) {
+        self.step = row.step;
+    }
+    fn should_stop(&mut self) -> bool {
+        self.asked += 1;
+        self.step >= self.at
+    }
+}
+
+/// `Observer::should_stop` stops a run cleanly: in the RL loop at an episode's end, after a
+/// checkpoint there, so a resume ends exactly as the uninterrupted run; in warm-up with nothing
+/// checkpointed, so a resume starts over, to the same end.
+#[test]
+fn a_run_asked_to_stop_checkpoints_and_resumes_exactly() {
+    let cfg = config("dgn", 600);
+    let full = out_dir("stop-full");
+    train(&cfg, &factory, &demos(8), &full, false, &mut Silent).unwrap();
+    for at in [250, 0] {
+        let dir = out_dir(&format!("stop-{at}"));
+        let mut stop = StopAt { at, step: 0, asked: 0 };
+        let err = train(&cfg, &factory, &demos(8), &dir, false, &mut stop).unwrap_err();
+        let TrainError::Stopped { step, checkpointed } = err else { panic!("{err}") };
+        assert!(stop.asked > 0);
+        if at > 0 {
+            assert!(checkpointed && step >= at && step < 600, "{step}");
+            assert_eq!(read(&dir.join("checkpoints/LATEST")).trim(), format!("step-{step:09}"));
+            assert!(err_text(step, true).contains("the checkpoint there resumes the run"));
+        } else {
+            assert!(!checkpointed && !dir.join("checkpoints/LATEST").exists());
+        }
+        assert!(!dir.join("DONE").exists());
+        let summary = train(&cfg, &factory, &demos(8), &dir, true, &mut Silent).unwrap();
+        assert_eq!(summary.steps, 600);
+        assert_eq!(read(&dir.join("eval.csv")), read(&full.join("eval.csv")), "stop at {at}");
+        assert_eq!(train_rows(&dir), train_rows(&full), "stop at {at}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    std::fs::remove_dir_all(&full).unwrap();
+}
+
+fn err_text(step: u64, checkpointed: bool) -> String {
+    TrainError::Stopped { step, checkpointed }.to_string()
+}

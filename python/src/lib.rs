@@ -721,45 +721,30 @@ fn replay(
 /// `dgn train`: resolves the config as the command line does (`config` file, else the shipped
 /// one for task/algo/preset; then `overrides` as `--set KEY=VALUE`), runs it into `out`, and
 /// returns the text success curve the command line prints. Progress goes to stderr.
-/// The unwinding payload that stops a run for a pending Python signal (Ctrl-C).
-struct Interrupted;
-
 /// `dgn train`'s progress observer, which also stops the run when Python has a signal to
-/// deliver: dgn-core's loop has no way to be asked to stop, so the observer unwinds out of it,
-/// which leaves the run directory as a kill would (its last checkpoint; `resume=True` goes on).
+/// deliver (Ctrl-C): dgn-core asks [`dgn_core::Observer::should_stop`] at each episode's end
+/// (and in pretraining and warm-up), stops there after a checkpoint, and `resume=True` goes on
+/// from it exactly.
 struct Interruptible<'a, O> {
     inner: O,
     interrupt: &'a Mutex<Option<PyErr>>,
 }
 
-impl<O> Interruptible<'_, O> {
-    fn check(&self) {
-        if let Err(e) = Python::attach(|py| py.check_signals()) {
-            *lock(self.interrupt) = Some(e);
-            std::panic::resume_unwind(Box::new(Interrupted));
-        }
-    }
-}
-
 impl<O: dgn_core::Observer> dgn_core::Observer for Interruptible<'_, O> {
     fn started(&mut self, cfg: &dgn_core::TrainConfig, from_step: u64) {
         self.inner.started(cfg, from_step);
-        self.check();
     }
     fn pretrain(&mut self, phase: &str, done: usize, total: usize) {
         self.inner.pretrain(phase, done, total);
-        self.check();
     }
     fn pretrain_eval(&mut self, phase: &str, row: &dgn_core::report::EvalRow) {
         self.inner.pretrain_eval(phase, row);
     }
     fn warmup(&mut self, done: usize, total: usize) {
         self.inner.warmup(done, total);
-        self.check();
     }
     fn episode(&mut self, row: &dgn_core::report::EpisodeRow) {
         self.inner.episode(row);
-        self.check();
     }
     fn eval(&mut self, row: &dgn_core::report::EvalRow) {
         self.inner.eval(row);
@@ -778,6 +763,15 @@ impl<O: dgn_core::Observer> dgn_core::Observer for Interruptible<'_, O> {
     }
     fn note(&mut self, msg: &str) {
         self.inner.note(msg);
+    }
+    fn should_stop(&mut self) -> bool {
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => self.inner.should_stop(),
+            Err(e) => {
+                *lock(self.interrupt) = Some(e);
+                true
+            }
+        }
     }
 }
 
@@ -826,22 +820,15 @@ fn train(
         }
         eprintln!("run directory {}", out.display());
         let interrupt = Mutex::new(None);
-        let summary = catch_unwind(AssertUnwindSafe(|| {
-            py.detach(|| {
-                let progress = dgn_rs::train::ProgressObserver::new(!quiet).with_task(cfg.task);
-                let mut obs = Interruptible { inner: progress, interrupt: &interrupt };
-                dgn_core::tune_allocator();
-                dgn_rs::train::run(&cfg, &out, resume, &mut obs)
-            })
-        }));
-        let summary = match summary {
-            Ok(s) => s,
-            Err(payload) if payload.is::<Interrupted>() => {
-                let err = lock(&interrupt).take();
-                return Err(err.unwrap_or_else(|| runtime_err("training interrupted")));
-            }
-            Err(payload) => std::panic::resume_unwind(payload),
-        };
+        let summary = py.detach(|| {
+            let progress = dgn_rs::train::ProgressObserver::new(!quiet).with_task(cfg.task);
+            let mut obs = Interruptible { inner: progress, interrupt: &interrupt };
+            dgn_core::tune_allocator();
+            dgn_rs::train::run(&cfg, &out, resume, &mut obs)
+        });
+        if let Some(e) = lock(&interrupt).take() {
+            return Err(e);
+        }
         let summary = summary.map_err(runtime_err)?;
         Ok(dgn_rs::train::success_curve(&summary.evals))
     })

@@ -106,8 +106,8 @@ def test_a_run_from_a_config_file_matches_and_ctrl_c_stops_a_run(runs, tmp_path)
     # The run's own config.toml as `config`: the same run again.
     dgn_rs.train(py / "config.toml", tmp_path / "again", quiet=True)
     assert _rows(tmp_path / "again" / "eval.csv") == _rows(cli / "eval.csv")
-    # Ctrl-C (SIGINT) during a long run raises KeyboardInterrupt at the next episode's end and
-    # leaves the run as a kill would: no DONE.
+    # Ctrl-C (SIGINT) during a long run raises KeyboardInterrupt at the next episode's end,
+    # after a checkpoint there (dgn-core's Observer::should_stop), and writes no DONE.
     run = tmp_path / "interrupted"
     script = (
         "import dgn_rs, sys\n"
@@ -131,3 +131,6 @@ def test_a_run_from_a_config_file_matches_and_ctrl_c_stops_a_run(runs, tmp_path)
         pytest.fail("the run did not stop within 60 s of SIGINT")
     assert p.returncode != 0 and "KeyboardInterrupt" in rest, rest
     assert (run / "config.toml").exists() and not (run / "DONE").exists()
+    latest = (run / "checkpoints" / "LATEST").read_text().strip()
+    steps = [int(r["step"]) for r in _rows(run / "train.csv")]
+    assert latest == f"step-{steps[-1]:09d}", (latest, steps[-3:])
