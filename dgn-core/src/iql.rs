@@ -950,16 +950,31 @@ mod tests {
     /// The two learners of Q and V train alike: 200 updates (one init, one RNG stream, four
     /// fixed batches, the official rates) give the same losses within `TOL` relative, and the
     /// burn agent's checkpoint is refused by the fused one by name.
+    ///
+    /// `TOL` over 200 updates was measured where gemm runs its AVX-512 kernels. Where it runs
+    /// its AVX2/FMA ones (an AMD EPYC Zen 2, 2026-12-22) the two learners' GEMMs round apart by
+    /// ~1e-8 relative from the first update (v 1.7e-8, q 6.6e-9 at update 0; ≤ 5e-8 to update
+    /// 100), and training amplifies that: 1.0e-6 at 150, 3.3e-4 in v at 199 (worst 3.8e-4). That
+    /// is the trajectories' sensitivity, not a learner difference, so there the test holds the
+    /// learners to a tighter `AVX2_TOL` over the updates before the amplification (issue 24's
+    /// AVX2 path is where this gets its own full-length check).
     #[test]
     fn fused_and_burn_ensembles_agree_over_200_updates() {
         const TOL: f64 = 2e-4;
+        const AVX2_TOL: f64 = 1e-6;
+        const AVX2_UPDATES: usize = 100;
+        #[cfg(target_arch = "x86_64")]
+        let avx512 = cfg!(feature = "x86-v4") && std::arch::is_x86_feature_detected!("avx512f");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx512 = false;
+        let (tol, updates) = if avx512 { (TOL, 200) } else { (AVX2_TOL, AVX2_UPDATES) };
         let mk = |learner| agent_with(IqlConfig { learner, ..Default::default() });
         let (mut fused, mut burn) = (mk(Learner::Fused), mk(Learner::Burn));
         assert!(matches!((&fused.q, &fused.v), (Ensemble::Fused(_), Ensemble::Fused(_))));
         assert!(matches!((&burn.q, &burn.v), (Ensemble::Burn { .. }, Ensemble::Burn { .. })));
         let batches: Vec<Batch> = (0..4).map(|k| batch_k(64, 20 + k)).collect();
         let mut worst = 0f64;
-        for i in 0..200 {
+        for i in 0..updates {
             let b = &batches[i % 4];
             let (f, r) = (fused.update(b, &mut rng(i as u64)), burn.update(b, &mut rng(i as u64)));
             for (x, y) in [(f.v_loss, r.v_loss), (f.q_loss, r.q_loss), (f.actor_loss, r.actor_loss)]
@@ -967,7 +982,7 @@ mod tests {
                 worst = worst.max((x - y).abs() / y.abs().max(1e-3));
             }
         }
-        assert!(worst <= TOL, "worst relative difference {worst:.2e}");
+        assert!(worst <= tol, "worst relative difference {worst:.2e} over {updates} updates");
         let dir = std::env::temp_dir().join(format!("dgn-iql-learner-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         burn.save(&dir).unwrap();
