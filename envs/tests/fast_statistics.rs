@@ -9,6 +9,9 @@
 //!   `parity.rs` bound it before each chaotic contact onset); over many episodes it must give the
 //!   same task statistics.
 
+mod common;
+use common::step_bits;
+
 use std::sync::{Arc, Mutex};
 
 use envs::experts::{self, Style};
@@ -31,27 +34,13 @@ fn stock_model(cfg: &EnvConfig) -> Arc<Model> {
     Arc::new(model)
 }
 
-/// Bit patterns of everything an episode carries forward or reports: time, qpos, qvel, the
-/// solver warm start, the controls, the contact count, and every observation.
-fn bits(env: &RobosuiteEnv, obs: &envs::Obs) -> Vec<u64> {
-    let d = env.data();
-    let mut v: Vec<u64> = env.state().iter().map(|x| x.to_bits()).collect();
-    v.extend(d.qacc_warmstart().iter().map(|x| x.to_bits()));
-    v.extend(d.ctrl().iter().map(|x| x.to_bits()));
-    v.push(d.ncon() as u64);
-    for (_, o) in obs.iter() {
-        v.extend(o.iter().map(|x| x.to_bits()));
-    }
-    v
-}
-
 /// One episode of `steps` ph-expert actions then 20 uniform random ones (flailing contacts),
 /// recording actions, per-step bits (reset first) and labels.
 type Trace = (Vec<[f64; 7]>, Vec<Vec<u64>>, Vec<(f64, bool)>);
 
 fn expert_trace(env: &mut RobosuiteEnv, seed: u64, steps: usize) -> Trace {
     let o = env.reset(seed).unwrap();
-    let (mut acts, mut bs, mut labels) = (Vec::new(), vec![bits(env, &o)], Vec::new());
+    let (mut acts, mut bs, mut labels) = (Vec::new(), vec![step_bits(env, &o)], Vec::new());
     let mut ex = experts::expert(env.config().task, Style::Ph);
     ex.reset(env, &mut experts::episode_rng(seed));
     let mut rng = StdRng::seed_from_u64(seed);
@@ -64,7 +53,7 @@ fn expert_trace(env: &mut RobosuiteEnv, seed: u64, steps: usize) -> Trace {
         let s = env.step(&a).unwrap();
         assert!(!s.unstable);
         acts.push(a);
-        bs.push(bits(env, &s.obs));
+        bs.push(step_bits(env, &s.obs));
         labels.push((s.reward, s.success));
     }
     (acts, bs, labels)
@@ -108,11 +97,15 @@ fn exact_shortcuts_are_bit_identical() {
                 let (acts, reference, labels) = expert_trace(&mut stock, seed, steps);
                 unsafe { mujoco_sys::mjcb_contactfilter = filter };
                 let o = ours.reset(seed).unwrap();
-                assert_eq!(bits(&ours, &o), reference[0], "{task} {physics:?} seed {seed} reset");
+                assert_eq!(
+                    step_bits(&ours, &o),
+                    reference[0],
+                    "{task} {physics:?} seed {seed} reset"
+                );
                 for (t, a) in acts.iter().enumerate() {
                     let s = ours.step(a).unwrap();
                     assert_eq!(
-                        bits(&ours, &s.obs),
+                        step_bits(&ours, &s.obs),
                         reference[t + 1],
                         "{task} {physics:?} seed {seed}: differs after step {t}"
                     );

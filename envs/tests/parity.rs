@@ -5,6 +5,9 @@
 //! Bounds are the measured errors with headroom of about 2×, stated per test. Where a random
 //! episode goes through a chaotic contact event, the error is bounded separately and explained.
 
+mod common;
+use common::step_bits;
+
 use std::path::PathBuf;
 
 use envs::robomimic::DemoFile;
@@ -661,20 +664,6 @@ fn tool_hang_near_misses_replay_in_robosuite_order() {
         assert!(o < 1e-9, "{} {}: {} {o:.3e}", r.demo, r.policy, r.worst_key);
         assert!(r.all_state < 1e-13, "{} {}: state {:.3e}", r.demo, r.policy, r.all_state);
     }
-}
-
-/// Bit patterns of what an episode carries from step to step or reports: time, qpos, qvel, the
-/// solver warm start, the controls, the contact count and every observation.
-fn step_bits(env: &RobosuiteEnv, obs: &Obs) -> Vec<u64> {
-    let d = env.data();
-    let mut v: Vec<u64> = env.state().iter().map(|x| x.to_bits()).collect();
-    v.extend(d.qacc_warmstart().iter().map(|x| x.to_bits()));
-    v.extend(d.ctrl().iter().map(|x| x.to_bits()));
-    v.push(d.ncon() as u64);
-    for (_, o) in obs.iter() {
-        v.extend(o.iter().map(|x| x.to_bits()));
-    }
-    v
 }
 
 /// robosuite's physics order is stock MuJoCo, bit for bit, on every recorded ToolHang episode
