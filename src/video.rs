@@ -88,6 +88,8 @@ fn caption(episode: &str, step: usize, of: usize, success: bool) -> Caption {
 trait Film {
     /// The next frame, or `None` once the episode is over (and ever after).
     fn next_frame(&mut self, renderer: &mut Renderer) -> Result<Option<Image>, String>;
+    /// Whether the task has succeeded so far (the end border's colour).
+    fn success(&self) -> bool;
     fn info(&self) -> EpisodeInfo;
 }
 
@@ -129,6 +131,10 @@ impl Film for PolicyFilm<'_> {
         }
         self.done = true;
         Ok(None)
+    }
+
+    fn success(&self) -> bool {
+        self.success
     }
 
     fn info(&self) -> EpisodeInfo {
@@ -209,6 +215,10 @@ impl Film for DemoFilm<'_> {
         Ok(None)
     }
 
+    fn success(&self) -> bool {
+        self.success
+    }
+
     fn info(&self) -> EpisodeInfo {
         let (name, length) = (self.name.clone(), self.states.rows);
         EpisodeInfo { name, length, success: self.success, frames: self.frames }
@@ -268,7 +278,7 @@ fn stream<F: Film>(
                 loop {
                     let next = film.next_frame(renderer)?;
                     let done = next.is_none();
-                    if let Some((canvas, last)) = grid.step(vec![next], &[film.info().success])? {
+                    if let Some((canvas, last)) = grid.step(vec![next], &[film.success()])? {
                         gif.push(canvas, hold(last)).map_err(err)?;
                     }
                     if done {
@@ -286,7 +296,7 @@ fn stream<F: Film>(
             loop {
                 let next =
                     films.iter_mut().map(|f| f.next_frame(renderer)).collect::<Result<_, _>>()?;
-                let success: Vec<bool> = films.iter().map(|f| f.info().success).collect();
+                let success: Vec<bool> = films.iter().map(Film::success).collect();
                 match grid.step(next, &success)? {
                     Some((canvas, last)) => {
                         gif.push(canvas, hold(last)).map_err(err)?;

@@ -33,6 +33,19 @@ fn demo_lengths(path: &str) -> Vec<(String, usize)> {
         .collect()
 }
 
+/// `dgn train` of a tiny RLPD run on Lift into `out` (small nets, 2 fixture demos, 25-step
+/// episodes), with `extra` flags for the budget, evaluations and videos: (exit code, stderr).
+fn tiny_lift_rlpd(out: &str, extra: &[&str]) -> (i32, String) {
+    let mut args = vec!["train", "--task", "lift", "--algo", "rlpd", "--preset", "cpu"];
+    args.extend(["--threads", "1", "--demos", DEMOS, "--num-demos", "2", "--quiet", "--out", out]);
+    for kv in ["warmup_episodes=1", "hidden=32", "td3.batch_size=32", "horizon=25"] {
+        args.extend(["--set", kv]);
+    }
+    args.extend_from_slice(extra);
+    let (code, _, stderr) = dgn(&args);
+    (code, stderr)
+}
+
 #[test]
 fn a_demo_files_video_has_each_demos_length_in_frames() {
     let lengths = demo_lengths(DEMOS);
@@ -101,38 +114,8 @@ fn video_errors_are_clear() {
     let run = tmp("video", "err-run");
     let _ = std::fs::remove_dir_all(&run);
     let r = run.to_str().unwrap();
-    let (code, _, stderr) = dgn(&[
-        "train",
-        "--task",
-        "lift",
-        "--algo",
-        "rlpd",
-        "--preset",
-        "cpu",
-        "--steps",
-        "30",
-        "--eval-every",
-        "30",
-        "--eval-episodes",
-        "1",
-        "--threads",
-        "1",
-        "--demos",
-        DEMOS,
-        "--num-demos",
-        "2",
-        "--quiet",
-        "--out",
-        r,
-        "--set",
-        "warmup_episodes=1",
-        "--set",
-        "hidden=32",
-        "--set",
-        "td3.batch_size=32",
-        "--set",
-        "horizon=25",
-    ]);
+    let (code, stderr) =
+        tiny_lift_rlpd(r, &["--steps", "30", "--eval-every", "30", "--eval-episodes", "1"]);
     assert_eq!(code, 0, "{stderr}");
     let damaged = tmp("video", "err-damaged");
     let _ = std::fs::remove_dir_all(&damaged);
@@ -203,47 +186,26 @@ fn train_video_every_films_the_evaluation_episodes() {
     let out = tmp("video", "run");
     let _ = std::fs::remove_dir_all(&out);
     let run = out.to_str().unwrap();
-    let (code, _, stderr) = dgn(&[
-        "train",
-        "--task",
-        "lift",
-        "--algo",
-        "rlpd",
-        "--preset",
-        "cpu",
-        "--seed",
-        "1",
-        "--steps",
-        "60",
-        "--eval-every",
-        "30",
-        "--eval-episodes",
-        "2",
-        "--threads",
-        "1",
-        "--demos",
-        DEMOS,
-        "--num-demos",
-        "2",
-        "--quiet",
-        "--out",
+    let (code, stderr) = tiny_lift_rlpd(
         run,
-        "--set",
-        "warmup_episodes=1",
-        "--set",
-        "hidden=32",
-        "--set",
-        "td3.batch_size=32",
-        "--set",
-        "horizon=25",
-        "--video-every",
-        "60",
-        "--video-episodes",
-        "2",
-        "--set",
-        "checkpoint_every=25",
-        "--keep-policies",
-    ]);
+        &[
+            "--seed",
+            "1",
+            "--steps",
+            "60",
+            "--eval-every",
+            "30",
+            "--eval-episodes",
+            "2",
+            "--video-every",
+            "60",
+            "--video-episodes",
+            "2",
+            "--set",
+            "checkpoint_every=25",
+            "--keep-policies",
+        ],
+    );
     assert_eq!(code, 0, "{stderr}");
     let eval = std::fs::read_to_string(out.join("eval.csv")).unwrap();
     let mut filmed = 0;
