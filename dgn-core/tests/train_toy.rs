@@ -1446,3 +1446,85 @@ fn a_run_asked_to_stop_checkpoints_and_resumes_exactly() {
 fn err_text(step: u64, checkpointed: bool) -> String {
     TrainError::Stopped { step, checkpointed }.to_string()
 }
+
+/// The gemm kernels this process multiplies with. gemm's AVX-512 and AVX2 micro-kernels sum in
+/// different orders, so a run's bits depend on which one ran (dgn-core's own kernels do not:
+/// `fused/kernels.rs`'s fixed lanes give the same bits on every ISA).
+fn gemm_kernels() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if cfg!(feature = "x86-v4") && std::arch::is_x86_feature_detected!("avx512f") {
+            return "x86_64-avx512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return "x86_64-avx2";
+        }
+    }
+    #[cfg(target_arch = "aarch64")]
+    return "aarch64-neon";
+    #[allow(unreachable_code)]
+    "baseline"
+}
+
+/// What a finished toy run wrote that must not change: every log without its wall-clock column,
+/// and the saved policy's actions on fixed states, as f32 bits (the `.bpk` files themselves
+/// differ run to run: burn records a random id per parameter).
+fn run_record(dir: &Path) -> String {
+    let mut out = String::new();
+    for name in ["eval.csv", "train.csv", "pretrain.csv", "diag.csv", "bc/eval.csv"] {
+        let path = dir.join(name);
+        if !path.is_file() {
+            continue;
+        }
+        out += &format!("== {name}\n");
+        for line in read(&path).lines() {
+            let line = if name == "train.csv" { line.rsplit_once(',').unwrap().0 } else { line };
+            out += line;
+            out.push('\n');
+        }
+    }
+    out += "== policy actions (f32 bits)\n";
+    let policy = Policy::load(dir).unwrap();
+    for s in [[0.0, 0.0, 0.5, -0.5], [0.3, -0.2, -0.6, 0.1], [-0.9, 0.8, 0.7, -0.7]] {
+        let bits: Vec<String> =
+            policy.act(&s).iter().map(|a| format!("{:08x}", a.to_bits())).collect();
+        out += &format!("{s:?} -> {}\n", bits.join(" "));
+    }
+    out
+}
+
+/// Every method's toy run reproduces, bit for bit, the run recorded before issue 25's
+/// refactors, so moving code between files cannot change what a method does.
+///
+/// The records are per gemm kernel class (`tests/fixtures/golden/<kernels>/<algo>.txt`).
+/// `DGN_RECORD_GOLDEN=1` writes them; a class with none recorded is reported and not compared
+/// (the same-seed test still checks determinism there).
+#[test]
+fn every_method_reproduces_its_recorded_run() {
+    let golden =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/golden").join(gemm_kernels());
+    let record = std::env::var_os("DGN_RECORD_GOLDEN").is_some();
+    if !record && !golden.is_dir() {
+        eprintln!("no toy runs recorded for gemm kernels {}: not compared", gemm_kernels());
+        return;
+    }
+    for algo in ["rlpd", "dgn", "ibrl", "rft", "iql", "bc"] {
+        let dir = out_dir(&format!("golden-{algo}"));
+        dgn_core::train(&config(algo, 200), &factory, &demos(8), &dir, false, &mut Silent)
+            .unwrap_or_else(|e| panic!("{algo}: {e}"));
+        let got = run_record(&dir);
+        let path = golden.join(format!("{algo}.txt"));
+        if record {
+            std::fs::create_dir_all(&golden).unwrap();
+            std::fs::write(&path, &got).unwrap();
+        } else {
+            let want = read(&path);
+            for (i, (g, w)) in got.lines().zip(want.lines()).enumerate() {
+                assert_eq!(g, w, "{algo}: line {} of {} differs", i + 1, path.display());
+            }
+            assert_eq!(got.lines().count(), want.lines().count(), "{algo}: {}", path.display());
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
