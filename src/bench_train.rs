@@ -84,7 +84,7 @@ pub fn bench_train(spec: &TrainBenchSpec) -> Result<TrainBench, String> {
     Ok(report(spec, &cfg, &t))
 }
 
-fn report(spec: &TrainBenchSpec, cfg: &crate::train::RunConfig, t: &Timings) -> TrainBench {
+fn report(spec: &TrainBenchSpec, cfg: &crate::run_dir::RunConfig, t: &Timings) -> TrainBench {
     let steps = t.steps.max(1) as f64;
     let ms = |d: std::time::Duration| 1e3 * d.as_secs_f64() / steps;
     let wall = t.wall.as_secs_f64().max(1e-12);

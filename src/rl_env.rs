@@ -10,17 +10,7 @@ use envs::obs::{FrameStack, Obs};
 use envs::robomimic::DemoFile;
 use envs::{EnvConfig, RobosuiteEnv, StepOutput, TaskKind};
 
-/// Frames per policy state.
-pub const STATE_STACK: usize = 3;
-
-/// The per-frame keys, as robomimic names them.
-pub fn state_keys(task: TaskKind) -> [&'static str; 4] {
-    const ROBOT: [&str; 3] = ["robot0_eef_pos", "robot0_eef_quat", "robot0_gripper_qpos"];
-    match task {
-        TaskKind::ToolHang => ["object", ROBOT[0], ROBOT[1], ROBOT[2]],
-        _ => [ROBOT[0], ROBOT[1], ROBOT[2], "object"],
-    }
-}
+pub use crate::state::{state_keys, STATE_STACK};
 
 /// One frame from live env observations (`object` is robosuite's `object-state`).
 fn live_frame(obs: &Obs, keys: &[&str; 4]) -> Vec<f32> {

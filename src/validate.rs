@@ -268,7 +268,7 @@ fn check_demo(
                    dataset_states_to_obs.py adds obs to raw robosuite demos)";
         problems.add(&format!("{g}/obs"), msg, Blocks::Training);
     } else if let Some(task) = task {
-        for key in crate::rl_env::state_keys(task) {
+        for key in crate::state::state_keys(task) {
             let at = format!("{g}/obs/{key}");
             if !f.has(&at) {
                 let msg = "is missing (training reads it for the policy state)";

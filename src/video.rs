@@ -340,7 +340,7 @@ pub fn video_of_run(
 /// kept steps.
 pub fn policy_dir(run: &Path, step: Option<u64>) -> Result<PathBuf, String> {
     let Some(step) = step else { return Ok(run.to_path_buf()) };
-    let dir = crate::train::kept_policy_dir(run, step);
+    let dir = crate::run_dir::kept_policy_dir(run, step);
     if dir.join("policy.json").is_file() {
         return Ok(dir);
     }
@@ -363,7 +363,7 @@ pub fn policy_dir(run: &Path, step: Option<u64>) -> Result<PathBuf, String> {
 
 /// The config of the run `path` belongs to: `path/config.toml`, or for a policy directory
 /// `path/../config.toml` (a run's `policy/`) or `path/../../config.toml` (a kept one).
-fn run_config(path: &Path) -> Result<crate::train::RunConfig, String> {
+fn run_config(path: &Path) -> Result<crate::run_dir::RunConfig, String> {
     let candidates =
         [path.join("config.toml"), path.join("../config.toml"), path.join("../../config.toml")];
     let file = candidates.iter().find(|f| f.is_file()).ok_or_else(|| {
@@ -373,7 +373,7 @@ fn run_config(path: &Path) -> Result<crate::train::RunConfig, String> {
         )
     })?;
     let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    crate::train::RunConfig::from_toml(&text).map_err(|e| format!("{}: {e}", file.display()))
+    crate::run_dir::RunConfig::from_toml(&text).map_err(|e| format!("{}: {e}", file.display()))
 }
 
 /// `dgn video --demos FILE`: demos `names` of `file` (default: its first `episodes`).
@@ -421,7 +421,7 @@ impl EvalVideos {
     /// Fails at once if headless rendering is unavailable, before any training.
     pub fn new(
         run: &Path,
-        cfg: &crate::train::RunConfig,
+        cfg: &crate::run_dir::RunConfig,
         every: u64,
         episodes: usize,
     ) -> Result<EvalVideos, String> {

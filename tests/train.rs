@@ -22,7 +22,7 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-/// Stacked state sizes of the official wrapper (digest §5): 57 / 69 / 69 / 159.
+/// Stacked state sizes of the official wrapper (`env/robosuite_wrapper.py:24-58`): 57 / 69 / 69 / 159.
 #[test]
 fn policy_states_have_the_official_sizes_and_order() {
     for (task, dim) in [
@@ -67,7 +67,7 @@ fn demos_load_as_stacked_trajectories() {
     assert!(e.contains("no/such.hdf5"), "{e}");
 }
 
-/// The shipped configs carry the official per-task values (digest §2.10 and the DGN README).
+/// The shipped configs carry the official per-task values (`release/cfgs/robomimic_rl/*_state_*.yaml` and the DGN README).
 #[test]
 fn shipped_configs_mirror_the_official_values() {
     for (task, horizon, warmup) in [
@@ -108,12 +108,13 @@ fn the_method_constructors_are_the_shipped_lift_configs() {
     assert_eq!(TrainConfig::default(), TrainConfig::dgn());
 }
 
-/// The baselines' shipped configs carry the digest's per-task values: §2.10 (IBRL and RFT demos
-/// / steps / log_per_step), §3 (BC num_data / num_epoch, actor dropout 0.5, mix_rl_rate 1) and
-/// §4 (IQL demos / steps / log, 100 eval episodes, no warm-up). The `cpu` variants keep the
+/// The baselines' shipped configs carry the official per-task values: the state YAMLs'
+/// (`release/cfgs/robomimic_rl/*_state_{ibrl,rft}.yaml`: demos / steps / log_per_step), BC's
+/// (`bc/*_state.yaml`: num_data / num_epoch; actor dropout 0.5, mix_rl_rate 1) and IQL's
+/// (`iql_configs/*.yaml`: demos / steps / log, 100 eval episodes, no warm-up). The `cpu` variants keep the
 /// method's values but cap the budget and evaluate every 2500 steps on 50 episodes.
 #[test]
-fn baseline_configs_mirror_the_digest() {
+fn baseline_configs_mirror_the_official_yamls() {
     use dgn_core::{BcConfig, IbrlConfig, IqlConfig, RftConfig, RftReference};
     // task, horizon, warm-up, cpu step cap, ibrl (demos, steps, log), rft (demos, steps),
     // iql (demos, steps, log), bc (demos, epochs)

@@ -1,7 +1,12 @@
 #!/usr/bin/env python3
 """Writes configs/<task>_{ibrl,rft,iql,bc}[_cpu].toml and configs/variants/ from the official
-per-task values (../shared/reference/dgn-official-code.md §2.10, §3, §4). The configs are
-committed; this script only documents where each number comes from. No dependencies."""
+per-task values of the DGN fork (release/cfgs/robomimic_rl/*_state_{ibrl,rft}.yaml,
+release/cfgs/robomimic_bc/*_state.yaml, iql_configs/*.yaml). The configs are committed; this
+script only documents where each number comes from. No dependencies.
+
+Out of date: issue 23's fixes were made in the committed files by hand (lift_iql's eval_every =
+5000, ToolHang's BC eval length and its IQL comment), so this script no longer reproduces
+lift_iql.toml and the tool_hang_{bc,ibrl,iql} files. The committed files are the reference."""
 import os
 
 TASKS = {
@@ -25,16 +30,16 @@ BC = {"lift": (10, 10), "can": (10, 10), "square": (50, 20), "tool_hang": (200, 
 HEAD = {
     "ibrl": "IBRL (TD3 acting and bootstrapping with a soft choice between its actor and a frozen BC\n"
             "# policy; actor dropout 0.5) on {task}, with the official state YAML values\n"
-            "# (release/cfgs/robomimic_rl/{task}_state_ibrl.yaml; digest §2.10, §3). The BC policy is\n"
+            "# (release/cfgs/robomimic_rl/{task}_state_ibrl.yaml). The BC policy is\n"
             "# trained first inside the run (bc/), with the fork's robomimic_bc/{task}_state.yaml values.",
     "rft": "RFT (TD3 from a BC-pretrained actor with a ratio-weighted BC term) on {task}, with the\n"
-           "# official state YAML values (release/cfgs/robomimic_rl/{task}_state_rft.yaml; digest §2.10,\n"
-           "# §4). The ratio's reference policy is the randomly initialised actor, as the official\n"
+           "# official state YAML values (release/cfgs/robomimic_rl/{task}_state_rft.yaml;\n"
+           "# train_rl.py:550-576). The ratio's reference policy is the randomly initialised actor, as the official\n"
            "# state configs run it (rft.reference = \"init\"; see dgn-core/src/rft.rs).",
     "iql": "IQL (25k offline updates on the demos, then one update per env step online) on {task},\n"
-           "# with the official values (iql_configs/{task}.yaml, README β = 3, expectile 0.8; digest §4).",
+           "# with the official values (iql_configs/{task}.yaml, README β = 3, expectile 0.8).",
     "bc": "Behaviour cloning on {task} with the DGN fork's values (release/cfgs/robomimic_bc/\n"
-          "# {task}_state.yaml; digest §3): `steps` is informational (epochs × epoch_len).",
+          "# {task}_state.yaml): `steps` is informational (epochs × epoch_len).",
 }
 CPU_NOTE = ("# The `cpu` variant of {stem}.toml: 3x256 nets instead of 3x1024 (NetsConfig::cpu\n"
             "# explains the choice), a shorter budget, denser evaluation on 50 episodes. Everything\n"

@@ -8,6 +8,7 @@ string literals and test code (a `#[cfg(test)]` item, `tests.rs` files) do not c
 reach across the crate.
 
 Usage: python3 tools/module_cycles.py [CRATE_SRC ...]   (default: dgn-core/src src envs/src)
+       python3 tools/module_cycles.py --self-test       (finds a planted cycle)
 Prints each cycle as `a -> b -> a` with one file:line per edge, and exits 1 if there is any.
 Python 3 standard library only, so CI runs it before any venv exists.
 """
@@ -168,7 +169,31 @@ def cycles(edges):
     return found
 
 
+def self_test():
+    """The check finds a planted cycle through a re-export, a group and `super::`, and ignores
+    comments, strings and test code."""
+    import tempfile
+
+    files = {
+        "lib.rs": "mod a;\nmod b;\nmod c;\npub use c::Thing;\n",
+        "a.rs": "use crate::{b::X, c};\n// crate::nowhere in a comment\n",
+        "b.rs": "pub struct X;\nfn f() -> super::Thing { todo!() }\nconst S: &str = \"crate::a\";\n",
+        "c/mod.rs": "pub struct Thing;\nuse crate::a;\n#[cfg(test)]\nmod tests { use crate::b; }\n",
+    }
+    with tempfile.TemporaryDirectory() as d:
+        for name, text in files.items():
+            os.makedirs(os.path.dirname(os.path.join(d, name)), exist_ok=True)
+            open(os.path.join(d, name), "w").write(text)
+        edges = graph(d)
+        assert set(edges) == {("a", "b"), ("a", "c"), ("b", "c"), ("c", "a")}, edges
+        assert sorted(map(tuple, cycles(edges))) == [("a", "b", "c", "a"), ("a", "c", "a")], cycles(edges)
+    print("self-test: ok")
+
+
 def main(argv):
+    if argv == ["--self-test"]:
+        self_test()
+        return 0
     roots = argv or ["dgn-core/src", "src", "envs/src"]
     bad = 0
     for src in roots:

@@ -8,13 +8,11 @@ use burn::store::ModuleRecord;
 use burn::tensor::Device;
 use rand::Rng;
 
-use crate::exploration::Exploration;
 use crate::iql::IqlAgent;
 use crate::nets::Actor;
 use crate::nets::NetsConfig;
 use crate::replay::{Batch, EpisodeReplay};
 use crate::rft::Rft;
-use crate::rollout::EvalPolicy;
 use crate::td3::{Td3Agent, Td3Nets, UpdateStats};
 
 /// A method's learner.
@@ -153,23 +151,6 @@ impl Agent {
             }
             Agent::Iql(q) => Agent::Iql(q.moved(nets.actor.hidden, device)?),
         })
-    }
-
-    /// The evaluation policy under `exploration` (IBRL evaluates with its choice), on the host.
-    pub fn eval_policy(&self, exploration: &Exploration) -> EvalPolicy {
-        match (self, exploration) {
-            (Agent::Iql(q), _) => EvalPolicy::GaussianMean(q.policy()),
-            (a, Exploration::Ibrl { choice, .. }) => {
-                let td3 = a.td3().expect("IBRL runs on TD3");
-                EvalPolicy::Ibrl {
-                    actor: td3.actor_eval().clone(),
-                    choice: choice.clone(),
-                    critic_target: td3.critic_target_host(),
-                    subset: td3.cfg.target_subset,
-                }
-            }
-            (a, _) => EvalPolicy::Mean(a.td3().expect("TD3").actor_eval().clone()),
-        }
     }
 
     /// Writes every net as one record (`nets.bpk`) and the optimiser states beside it into

@@ -1,5 +1,5 @@
 //! Behaviour cloning: the `bc` method and IBRL's reference policy (`train_bc.py:18-161`,
-//! `bc/bc_policy.py:110-167`; digest §3).
+//! `bc/bc_policy.py:110-167`).
 //!
 //! ```text
 //! for epoch in 1..=epochs:                      # 10 Lift/Can, 20 Square, 30 ToolHang
@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 use crate::fused::actor::FusedActor;
 use crate::fused::adam::AdamHyper;
 use crate::fused::Params;
+use crate::learner::Learner;
 use crate::nets::{dropout_mask_values, dropout_masks, Actor};
-use crate::td3::Learner;
 use crate::tensors::{host, matrix, scalar};
 use crate::trajectory::Trajectory;
 

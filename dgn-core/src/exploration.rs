@@ -10,6 +10,7 @@ use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
 use crate::fused::Params;
 use crate::ibrl::IbrlChoice;
 use crate::rng::fill_normal;
+use crate::rollout::EvalPolicy;
 use crate::td3::ACTION_LIMIT;
 
 /// How a training step picks its action.
@@ -108,6 +109,24 @@ impl Exploration {
         let actor = agent.td3().expect("DGN runs on the TD3 agent").actor_eval();
         let device = model.device().clone();
         Some(crate::rng::with_burn_rng(&device, seed, || model.refit(actor, rng)))
+    }
+
+    /// The evaluation policy of `agent` under this exploration (IBRL evaluates with its
+    /// choice), on the host.
+    pub fn eval_policy(&self, agent: &Agent) -> EvalPolicy {
+        match (agent, self) {
+            (Agent::Iql(q), _) => EvalPolicy::GaussianMean(q.policy()),
+            (a, Exploration::Ibrl { choice, .. }) => {
+                let td3 = a.td3().expect("IBRL runs on TD3");
+                EvalPolicy::Ibrl {
+                    actor: td3.actor_eval().clone(),
+                    choice: choice.clone(),
+                    critic_target: td3.critic_target_host(),
+                    subset: td3.cfg.target_subset,
+                }
+            }
+            (a, _) => EvalPolicy::Mean(a.td3().expect("TD3").actor_eval().clone()),
+        }
     }
 
     /// The DGN model, if this is DGN.

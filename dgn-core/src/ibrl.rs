@@ -1,4 +1,4 @@
-//! IBRL (Hu et al. 2024) as the official code runs it on state tasks (digest §3): TD3 whose
+//! IBRL (Hu et al. 2024) as the official code runs it on state tasks (`rl/q_agent.py:342-481`, `bc/bc_policy.py`): TD3 whose
 //! rollout and bootstrap choose, per state, between the RL actor's action and a frozen BC
 //! policy's, by the target critic.
 //!
@@ -17,8 +17,8 @@ use burn::tensor::Device;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
+use crate::nets::choose_subset;
 use crate::nets::Actor;
-use crate::td3::choose_subset;
 
 /// IBRL's settings (`q_agent.py:43`, `train_rl.py`; the BC policy's own training is
 /// [`crate::bc::BcConfig`]).

@@ -1,4 +1,4 @@
-//! The IQL baseline of the DGN fork (`dgn_robomimic/rl/iql_agent.py`, `train_iql.py`; digest §4):
+//! The IQL baseline of the DGN fork (`dgn_robomimic/rl/iql_agent.py`, `train_iql.py`):
 //! offline pretraining on the demos, then online fine-tuning with the same update.
 //!
 //! One [`IqlAgent::update`] (`train_offline`, `iql_agent.py:775-811`), on one batch:

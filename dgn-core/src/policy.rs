@@ -15,11 +15,11 @@ use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Algo, TrainConfig};
+use crate::error::TrainError;
 use crate::ibrl::{IbrlChoice, IbrlConfig};
 use crate::iql::IqlNetConfigs;
 use crate::rng::{stream_rng, Stream};
 use crate::rollout::EvalPolicy;
-use crate::train::TrainError;
 
 /// The layout of `policy/` this build writes and reads.
 const FORMAT: u32 = 1;

@@ -1,6 +1,6 @@
 //! RFT: TD3 fine-tuning of a BC-pretrained actor with a BC term in the actor loss, as the
 //! official state configs run it (`*_state_rft.yaml`, `q_agent.py:509-592`,
-//! `train_rl.py:550-576`; digest §4).
+//! `train_rl.py:550-576`).
 //!
 //! ```text
 //! pretrain: 5 × 10 000 actor-only steps of mean_B ‖clamp(μ(s)) − a‖² on the demos
@@ -20,9 +20,10 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::fused::Params;
+use crate::nets::choose_subset;
 use crate::nets::Actor;
 use crate::replay::{Batch, EpisodeReplay};
-use crate::td3::{choose_subset, BcTerm, Td3Agent, UpdateStats};
+use crate::td3::{BcTerm, Td3Agent, UpdateStats};
 use crate::tensors::{host, matrix};
 
 /// Which policy the dynamic ratio compares the actor with.

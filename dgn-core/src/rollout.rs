@@ -5,12 +5,12 @@ use burn::tensor::Device;
 use rand::{Rng, RngExt};
 
 use crate::env::{Env, EnvError};
+use crate::error::TrainError;
 use crate::ibrl::IbrlChoice;
 use crate::nets::{Actor, CriticEnsemble, GaussianActor};
 use crate::rng::{retry_seed, stream_rng, Stream};
 use crate::td3::ACTION_LIMIT;
 use crate::tensors::{host, matrix, min_rows};
-use crate::train::TrainError;
 use crate::trajectory::Trajectory;
 
 /// Evaluation reset seeds are `EVAL_SEED_BASE + round · episodes + i`, the same for every run
@@ -46,7 +46,7 @@ pub enum EvalPolicy {
     /// `μ(s)`: TD3 / RLPD / DGN / RFT, and BC.
     Mean(Actor),
     /// IBRL: the soft choice between `μ(s)` and `π_BC(s)` by the target critic, sampled at
-    /// evaluation too (digest §3).
+    /// evaluation too (`_act_ibrl_soft`, `rl/q_agent.py:342-410`).
     Ibrl { actor: Actor, choice: IbrlChoice, critic_target: CriticEnsemble, subset: usize },
     /// IQL: the tanh mean of its Gaussian policy.
     GaussianMean(GaussianActor),

@@ -1,5 +1,5 @@
 //! The RL base of DGN: TD3 with a REDQ-style critic ensemble and RLPD's 50/50 demo batches, as
-//! the official code runs it (`QAgent`, `rl/q_agent.py`; digest §2). DGN changes only the
+//! the official code runs it (`QAgent`, `rl/q_agent.py`). DGN changes only the
 //! exploration noise ([`crate::exploration`]); everything here is shared with the RLPD baseline.
 //!
 //! One `rl_train` call, every `update_every = 2` env steps (`train_rl.py:470-473, 530-545`):
@@ -20,12 +20,15 @@ use std::path::Path;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Int, Tensor, TensorData};
-use rand::{Rng, RngExt};
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::fused::actor::FusedActor;
 use crate::fused::adam::AdamHyper;
 use crate::fused::{FusedCritic, Params};
+// Re-exported where they lived before issue 25 moved them out (for `advanced::td3`).
+pub use crate::learner::Learner;
+pub use crate::nets::choose_subset;
 use crate::nets::{dropout_mask_values, dropout_masks, Actor, CriticEnsemble, NetsConfig};
 use crate::replay::{Batch, EpisodeReplay};
 use crate::rng::fill_normal;
@@ -33,19 +36,6 @@ use crate::tensors::{concat_rows, host, matrix, min_rows, scalar};
 
 /// Executed actions stay strictly inside `(−1, 1)` (`ibrl_utils.py:107-110`).
 pub const ACTION_LIMIT: f64 = 1.0 - 1e-6;
-
-/// Which implementation trains the critic ensemble and the actor. Both compute the same updates;
-/// they differ at rounding level (tested in `fused::tests`, `fused::actor` and below).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Learner {
-    /// Hand-written forward/backward, Adam and Polyak on flat buffers ([`crate::advanced::fused`]);
-    /// dropout (IBRL's actor) with explicit masks from the run's streams.
-    #[default]
-    Fused,
-    /// burn's autodiff and burn-optim's Adam on the modules: the reference.
-    Burn,
-}
 
 /// Every TD3/RLPD hyper-parameter, with the official defaults (`q_agent.py:20-49`,
 /// `train_rl.py:20-121` and the state YAMLs).
@@ -834,23 +824,12 @@ impl Critic {
     }
 }
 
-/// `k` distinct members of `0..m`, uniformly (`np.random.choice(m, k, replace=False)`).
-pub fn choose_subset(rng: &mut impl Rng, m: usize, k: usize) -> Vec<i64> {
-    assert!(k >= 1 && k <= m, "target subset {k} of {m} critics");
-    let mut all: Vec<i64> = (0..m as i64).collect();
-    for i in 0..k {
-        let j = rng.random_range(i..m);
-        all.swap(i, j);
-    }
-    all.truncate(k);
-    all
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rng::{stream_rng, Stream};
     use burn::store::ModuleRecord;
+    use rand::RngExt;
 
     fn agent() -> Td3Agent {
         agent_with(Td3Config::default())
@@ -945,7 +924,7 @@ mod tests {
     }
 
     /// IBRL's bootstrap replayed by hand from the same draws: smoothing noise, the scoring pair,
-    /// one uniform per row for the soft choice, then a *second* pair for the value (digest §3).
+    /// one uniform per row for the soft choice, then a *second* pair for the value (`rl/q_agent.py:442-449`).
     #[test]
     fn ibrl_bootstrap_chooses_with_one_pair_and_values_with_another() {
         let mut ag = agent();

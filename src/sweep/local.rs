@@ -57,7 +57,7 @@ pub fn run(
             progress.finished(i);
             finished += 1;
             let dir = &manifest.runs[i].dir;
-            let took = crate::train::clock(started.elapsed());
+            let took = crate::progress::clock(started.elapsed());
             if status.success() {
                 progress.line(&format!(
                     "done   {dir}  [{finished}/{}] in {took}{}",

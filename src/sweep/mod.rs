@@ -300,7 +300,7 @@ pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), St
     write_state(&dir, "running", "")?;
     record_provenance(&dir, &manifest.name, threads)?;
     eprintln!("{} (run {index} of sweep {}), {threads} thread(s)", run.dir, manifest.name);
-    let mut observer = crate::train::ProgressObserver::new(false).with_task(cfg.task);
+    let mut observer = crate::progress::ProgressObserver::new(false).with_task(cfg.task);
     dgn_core::tune_allocator();
     // `resume = true` starts afresh where there is no checkpoint yet.
     let result = crate::train::run(&cfg, &dir, true, &mut observer);

@@ -6,6 +6,8 @@ use burn::nn::{Initializer, LayerNorm, LayerNormConfig};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Int, Tensor};
 
+use rand::{Rng, RngExt};
+
 use super::torch_default_init;
 
 /// [`EnsembleLinear`] hyper-parameters.
@@ -228,6 +230,18 @@ impl CriticEnsemble {
     pub fn members(&self) -> usize {
         self.head.dims().0
     }
+}
+
+/// `k` distinct members of `0..m`, uniformly (`np.random.choice(m, k, replace=False)`).
+pub fn choose_subset(rng: &mut impl Rng, m: usize, k: usize) -> Vec<i64> {
+    assert!(k >= 1 && k <= m, "target subset {k} of {m} critics");
+    let mut all: Vec<i64> = (0..m as i64).collect();
+    for i in 0..k {
+        let j = rng.random_range(i..m);
+        all.swap(i, j);
+    }
+    all.truncate(k);
+    all
 }
 
 #[cfg(test)]

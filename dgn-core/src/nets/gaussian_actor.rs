@@ -1,4 +1,4 @@
-//! IQL's stochastic actor (`IQLFcActor`, `rl/iql_agent.py:435-495`; digest §4): a diagonal
+//! IQL's stochastic actor (`IQLFcActor`, `rl/iql_agent.py:435-495`): a diagonal
 //! Gaussian around a tanh mean with a learned, clamped log-std.
 
 use burn::config::Config;

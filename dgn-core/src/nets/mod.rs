@@ -21,7 +21,9 @@ mod gaussian_actor;
 
 pub use actor::{dropout_mask_values, dropout_masks, Actor, ActorConfig, BcPolicy, BcPolicyConfig};
 pub use cov::{CovMlp, CovMlpConfig, GlobalCov, GlobalCovConfig, NoiseCovariance};
-pub use critic::{CriticEnsemble, CriticEnsembleConfig, EnsembleLinear, EnsembleLinearConfig};
+pub use critic::{
+    choose_subset, CriticEnsemble, CriticEnsembleConfig, EnsembleLinear, EnsembleLinearConfig,
+};
 pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
 
 use burn::config::Config;
