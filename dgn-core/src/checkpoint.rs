@@ -1,5 +1,5 @@
-//! Checkpoints of a run: `checkpoints/step-<S>/` holds the agent's nets, targets and optimiser
-//! states, DGN's covariance net, the replay and the counters, and a `manifest.json` of their
+//! Checkpoints of a run: `checkpoints/step-<S>/` holds the method's state (nets, targets,
+//! optimisers; DGN's covariance net and counters), the replay and the run's counters, and a `manifest.json` of their
 //! sizes and checksums; `checkpoints/LATEST` names the newest. Written in a temporary directory
 //! and renamed into place, so a kill at any moment leaves the previous checkpoint intact. The
 //! newest two are kept, so a checkpoint damaged after it was written (a disk error, a partial
@@ -9,19 +9,20 @@ use std::fs::{self, File};
 use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use burn::module::Module;
-use burn::store::ModuleRecord;
 use serde::{Deserialize, Serialize};
 
-use crate::agent::Agent;
-use crate::dgn::{RefitStats, ShutOff};
-use crate::exploration::Exploration;
+use crate::dgn::ShutOff;
 use crate::manifest;
+use crate::method::Method;
 use crate::replay::{EpisodeReplay, ReplayConfig};
 
-/// The checkpoint layout this build writes and reads. Version 1 (before IBRL, RFT and IQL
-/// existed) had no `format` field and a shorter `train.csv`.
-pub const FORMAT: u32 = 2;
+/// The checkpoint layout this build writes. Version 1 (before IBRL, RFT and IQL existed) had
+/// no `format` field and a shorter `train.csv`; version 2 kept DGN's refit count and latest
+/// refit in `state.json`, where version 3 gives each method its own state (DGN's `dgn.json`).
+pub const FORMAT: u32 = 3;
+
+/// The versions this build resumes: its own, and 2, whose DGN state it reads from `state.json`.
+const READS: [u32; 2] = [2, 3];
 
 const LATEST: &str = "LATEST";
 
@@ -37,10 +38,9 @@ pub struct Counters {
     pub step: u64,
     pub episode: u64,
     pub updates: u64,
-    pub refits: u64,
-    /// The window of training successes (DGN's shut-off and the logged rate).
+    /// The window of training successes, for `train.csv`'s `recent_success` (DGN keeps its
+    /// own for the shut-off).
     pub shutoff: ShutOff,
-    pub last_refit: Option<RefitStats>,
     pub wall_s: f64,
     pub train_rows: u64,
     pub eval_rows: u64,
@@ -70,8 +70,7 @@ fn format_one() -> u32 {
 /// it. Checkpoints past `S` are removed: a resume from an older one abandoned them.
 pub fn save(
     root: &Path,
-    agent: &Agent,
-    exploration: &Exploration,
+    method: &dyn Method,
     replay: &EpisodeReplay,
     c: &Counters,
 ) -> Result<PathBuf, String> {
@@ -84,12 +83,7 @@ pub fn save(
     };
     let _ = fs::remove_dir_all(&tmp);
     fs::create_dir_all(&tmp).map_err(io(&tmp))?;
-    agent.save(&tmp)?;
-    if let Some(d) = exploration.dgn() {
-        let rec = |f: &'static str| move |e: burn::store::RecordError| format!("{f}: {e}");
-        d.net.clone().save_file(tmp.join("cov.bpk")).map_err(rec("cov.bpk"))?;
-        d.opt.save(tmp.join("cov_optim.bpk")).map_err(rec("cov_optim.bpk"))?;
-    }
+    method.save(&tmp)?;
     let replay_file = tmp.join("replay.bin");
     let mut w = BufWriter::new(File::create(&replay_file).map_err(io(&replay_file))?);
     replay.write_to(&mut w).and_then(|_| w.flush()).map_err(io(&replay_file))?;
@@ -197,34 +191,26 @@ pub fn read_counters(dir: &Path) -> Result<Counters, String> {
     let v: serde_json::Value =
         serde_json::from_str(&json).map_err(|e| format!("state.json: {e}"))?;
     let format = v.get("format").and_then(|f| f.as_u64()).unwrap_or(1);
-    if format != FORMAT as u64 {
+    if !READS.iter().any(|&r| r as u64 == format) {
         return Err(format!(
-            "state.json: checkpoint format version {format}; this dgn-rs reads version {FORMAT} \
+            "state.json: checkpoint format version {format}; this dgn-rs reads versions {} \
              only. Start the run afresh (a new --out directory), or resume it with the dgn-rs \
-             that wrote it"
+             that wrote it",
+            READS.map(|r| r.to_string()).join(" and ")
         ));
     }
     serde_json::from_value(v).map_err(|e| format!("state.json: {e}"))
 }
 
-/// Restores `agent`, `exploration` and the replay from checkpoint `dir`.
+/// Restores the method and the replay from checkpoint `dir`.
 pub fn restore(
     dir: &Path,
-    agent: &mut Agent,
-    exploration: &mut Exploration,
+    method: &mut dyn Method,
     nets: &crate::nets::NetsConfig,
     replay_cfg: ReplayConfig,
     device: &burn::tensor::Device,
 ) -> Result<EpisodeReplay, String> {
-    agent.load(dir, nets, device)?;
-    if let Some(d) = exploration.dgn_mut() {
-        let record =
-            ModuleRecord::load(dir.join("cov.bpk")).map_err(|e| format!("cov.bpk: {e}"))?;
-        let net = d.net.clone().try_load_record(record).map_err(|e| format!("cov.bpk: {e}"))?;
-        d.net = net;
-        crate::td3::reload_optimizer(&mut d.opt, dir, "cov_optim.bpk")?;
-        d.refresh_eval();
-    }
+    method.load(dir, nets, device)?;
     let f = File::open(dir.join("replay.bin")).map_err(|e| format!("replay.bin: {e}"))?;
     EpisodeReplay::read_from(replay_cfg, &mut BufReader::new(f))
         .map_err(|e| format!("replay.bin: {e}"))

@@ -460,4 +460,30 @@ mod tests {
             assert!((g - w).abs() < 6.0 * se, "{cov:?} vs {want:?}");
         }
     }
+
+    /// ≥ 5 of the last 10 training episodes switch DGN off; dropping below switches it back on.
+    #[test]
+    fn shut_off_hysteresis_over_the_last_ten_episodes() {
+        let mut s = ShutOff::new(&DgnConfig::default());
+        for _ in 0..9 {
+            s.record(true);
+        }
+        assert!(!s.is_off(), "fewer than 10 episodes count as rate 0");
+        s.record(false);
+        assert!(s.is_off()); // 9/10
+        for _ in 0..4 {
+            s.record(false);
+        }
+        assert!(s.is_off(), "5/10 is still ≥ 0.5");
+        assert_eq!(s.rate(), 0.5);
+        s.record(false);
+        assert!(!s.is_off(), "4/10 brings DGN back");
+        let mut stay = ShutOff::new(&DgnConfig { stay_shutoff: true, ..Default::default() });
+        (0..10).for_each(|_| stay.record(true));
+        (0..10).for_each(|_| stay.record(false));
+        assert!(stay.is_off(), "lc_stay_shutoff latches");
+        let mut never = ShutOff::new(&DgnConfig { shutoff_frac: -1.0, ..Default::default() });
+        (0..10).for_each(|_| never.record(true));
+        assert!(!never.is_off());
+    }
 }

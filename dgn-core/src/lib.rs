@@ -156,6 +156,7 @@ mod ibrl;
 mod iql;
 mod learner;
 mod manifest;
+mod method;
 mod mvn;
 mod nets;
 mod policy;

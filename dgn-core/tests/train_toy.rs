@@ -653,7 +653,7 @@ fn checkpoints_of_another_format_are_refused_by_version() {
     let latest = read(&dir.join("checkpoints/LATEST"));
     let state = dir.join("checkpoints").join(latest.trim()).join("state.json");
     let json: serde_json::Value = serde_json::from_str(&read(&state)).unwrap();
-    assert_eq!(json["format"], 2);
+    assert_eq!(json["format"], 3);
     let mut old = json.clone();
     old.as_object_mut().unwrap().remove("format");
     std::fs::write(&state, old.to_string()).unwrap();
@@ -662,7 +662,7 @@ fn checkpoints_of_another_format_are_refused_by_version() {
         train(&config("rlpd", 200), &factory, &demos(8), &dir, true, &mut Silent).unwrap_err();
     let msg = err.to_string();
     assert!(
-        msg.contains("checkpoint format version 1") && msg.contains("reads version 2"),
+        msg.contains("checkpoint format version 1") && msg.contains("reads versions 2 and 3"),
         "{msg}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
@@ -1527,4 +1527,30 @@ fn every_method_reproduces_its_recorded_run() {
         }
         std::fs::remove_dir_all(&dir).unwrap();
     }
+}
+
+/// A DGN run checkpointed by the format-2 layout (before issue 25 moved DGN's refit count, latest
+/// refit and shut-off window out of `state.json` into its own `dgn.json`) resumes, and finishes
+/// as the uninterrupted run recorded by `every_method_reproduces_its_recorded_run` did. The
+/// fixture is that 200-step run's directory as the pre-refactor code left it (`d405a3b`), its
+/// checkpoint at step 120, without its `DONE` and policy.
+#[test]
+fn a_format_2_dgn_checkpoint_resumes_to_the_recorded_run() {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/format2_dgn_run");
+    let dir = out_dir("format2");
+    copy_dir(&fixture, &dir);
+    let state = read(&dir.join("checkpoints/step-000000120/state.json"));
+    assert!(state.contains("\"format\": 2") && state.contains("\"refits\": 2"), "{state}");
+    let summary = train(&config("dgn", 200), &factory, &demos(8), &dir, true, &mut Silent).unwrap();
+    assert_eq!(summary.evals.iter().map(|e| e.step).collect::<Vec<_>>(), [0, 100, 200]);
+    let recorded = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/golden")
+        .join(gemm_kernels())
+        .join("dgn.txt");
+    if recorded.is_file() {
+        assert_eq!(run_record(&dir), read(&recorded));
+    } else {
+        eprintln!("no toy runs recorded for gemm kernels {}: not compared", gemm_kernels());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

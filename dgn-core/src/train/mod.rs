@@ -31,6 +31,7 @@ mod bc;
 mod learner_choice;
 mod log;
 mod observer;
+mod pretrain;
 mod run;
 
 use std::fs::{self};
@@ -42,6 +43,7 @@ use crate::timing::Timings;
 use crate::trajectory::Trajectory;
 
 use crate::error::{io_err, TrainError};
+use crate::method;
 use crate::policy::Policy;
 use crate::rollout::{EnvFactory, EvalPolicy, EvalRow};
 use bc::behaviour_cloning;
@@ -106,6 +108,22 @@ pub fn train_with_extra_keys<F: EnvFactory>(
     resume: bool,
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
+    train_method(cfg, extra_keys, method::build, factory, demos, out, resume, observer)
+}
+
+/// [`train_with_extra_keys`] with the method `build` makes instead of `cfg.algo`'s (a test's
+/// own method: `method/random.rs`).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn train_method<F: EnvFactory>(
+    cfg: &TrainConfig,
+    extra_keys: &str,
+    build: method::Build,
+    factory: &F,
+    demos: &[Trajectory],
+    out: &Path,
+    resume: bool,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
     cfg.validate().map_err(TrainError::Config)?;
     // The device is probed first, so a missing GPU library fails the run before it writes.
     let learner = cfg.device.device()?.autodiff();
@@ -122,7 +140,7 @@ pub fn train_with_extra_keys<F: EnvFactory>(
     // `DONE` marks a finished run for sweeps and `ibrl.bc_run`; a (re)started run is not one.
     let _ = fs::remove_file(out.join("DONE"));
     // 1.
-    let mut run = Run::start(cfg, factory, demos, (out, &learner), resume, observer)?;
+    let mut run = Run::start(cfg, build, factory, demos, (out, &learner), resume, observer)?;
     observer.started(cfg, run.c.step);
     if !run.resumed {
         run.pretrain(observer)?; // 2.

@@ -1,38 +1,35 @@
 //! The state of a run between env steps, and each step of the loop in [`super::train`].
 
-use std::fs::{self};
+use std::fs;
 use std::path::Path;
 use std::time::Instant;
 
 use burn::tensor::Device;
 
-use crate::agent::{Agent, AgentStats, Batches, UpdateDiag};
-use crate::checkpoint::{self, Counters, EnvFailures};
-use crate::config::{Algo, DemoCut, TrainConfig};
-use crate::dgn::{DataGuidedNoise, ShutOff};
-use crate::diagnostics::{iql_values, online_due, rft_update_stats, DiagLog};
-use crate::env::{Env, EnvError};
-use crate::exploration::{Exploration, NoiseUsed};
-use crate::ibrl::IbrlChoice;
-use crate::iql::{IqlAgent, IqlStats};
-use crate::nets::{Actor, NetsConfig};
-use crate::replay::EpisodeReplay;
-use crate::rft::{Rft, RftReference};
-use crate::rng::{stream_rng, stream_seed, with_burn_rng, Stream};
-use crate::td3::{Bootstrap, Td3Agent, UpdateStats};
-use crate::timing::Timings;
-use crate::trajectory::Trajectory;
-
 use super::bc::ibrl_bc_policy;
 use super::log::{eval_csv, CsvLog, EpisodeRow, Tb, TbColumns, EVAL_CSV_HEADER, TRAIN_CSV_HEADER};
 use super::observer::{stop_if_asked, Observer};
+use super::pretrain::PretrainRun;
 use super::{save_policy, Summary};
+use crate::agent::{AgentStats, Batches, UpdateDiag};
+use crate::checkpoint::{self, Counters, EnvFailures};
+use crate::config::{DemoCut, TrainConfig};
+use crate::dgn::ShutOff;
+use crate::diagnostics::{online_due, DiagLog};
+use crate::env::{Env, EnvError};
 use crate::error::{io_err, TrainError};
+use crate::exploration::NoiseUsed;
+use crate::method::{self, Method};
 use crate::policy::Policy;
+use crate::replay::EpisodeReplay;
+use crate::rng::{stream_rng, stream_seed, with_burn_rng, Stream};
 use crate::rollout::{
     evaluate, reset_retrying, warmup_episode, EnvFactory, EvalPolicy, EvalRow, EvalSettings,
     WarmupPolicy,
 };
+use crate::td3::UpdateStats;
+use crate::timing::Timings;
+use crate::trajectory::Trajectory;
 
 impl EnvFailures {
     /// Counts a failure; `Err` once `bound` come in a row.
@@ -79,8 +76,8 @@ pub(super) struct Run<'a, F: EnvFactory> {
     pub(super) out: &'a Path,
     pub(super) env: F::Env,
     pub(super) eval_envs: Vec<F::Env>,
-    pub(super) agent: Agent,
-    pub(super) exploration: Exploration,
+    /// Everything method-specific ([`crate::method`]).
+    pub(super) method: Box<dyn Method>,
     pub(super) replay: EpisodeReplay,
     /// The frozen demo buffer (`bc_replay`): RLPD's 50/50 half, RFT's BC batches.
     pub(super) demo_buf: EpisodeReplay,
@@ -92,7 +89,7 @@ pub(super) struct Run<'a, F: EnvFactory> {
     pub(super) batches: Batches,
     pub(super) train_csv: CsvLog,
     pub(super) eval_csv: CsvLog,
-    /// IBRL's greedy evaluations, when `ibrl.greedy_eval` is on.
+    /// A second, greedy evaluation's log (IBRL's `ibrl.greedy_eval`).
     pub(super) greedy_csv: Option<CsvLog>,
     pub(super) tb: Tb,
     /// `diag.csv` and the demo states it probes the actor on (IQL and RFT).
@@ -105,11 +102,12 @@ pub(super) struct Run<'a, F: EnvFactory> {
 }
 
 impl<'a, F: EnvFactory> Run<'a, F> {
-    /// Builds the method's agent and exploration (and IBRL's BC policy), or restores them.
+    /// Builds the method (after IBRL's BC policy), or restores it.
     /// `learner` is the autodiff device the agent trains on; the nets are initialised on the
     /// host (so a seed gives the same nets on every device) and moved there.
     pub(super) fn start(
         cfg: &'a TrainConfig,
+        build: method::Build,
         factory: &'a F,
         demos: &[Trajectory],
         (out, learner): (&'a Path, &Device),
@@ -122,14 +120,13 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let rl_demos = &demos[..cfg.demos.num.min(demos.len())];
         let nets = cfg.nets(obs_dim, action_dim);
         let device = crate::device::host_device().autodiff();
-        let bc_policy = match cfg.algo {
-            Algo::Ibrl => Some(ibrl_bc_policy(cfg, factory, demos, out, &nets, observer)?),
-            _ => None,
+        let bc_policy = match method::needs_bc_policy(cfg.algo) {
+            true => Some(ibrl_bc_policy(cfg, factory, demos, out, &nets, observer)?),
+            false => None,
         };
         let init_seed = stream_seed(cfg.seed, Stream::Init, 0);
-        let (mut agent, mut exploration) = with_burn_rng(&device, init_seed, || {
-            build_method(cfg, &nets, rl_demos, bc_policy, &device)
-        });
+        let mut method =
+            with_burn_rng(&device, init_seed, || build(cfg, &nets, rl_demos, bc_policy, &device));
         let demo_buf = demo_buffer(cfg, rl_demos)?;
         let ckpt_root = out.join("checkpoints");
         let found =
@@ -142,20 +139,14 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         });
         if latest.is_none() {
             // A checkpoint loads straight onto the learner's device; fresh nets move there.
-            agent = agent.moved(&nets, learner).map_err(TrainError::Config)?;
+            method = method.moved(&nets, learner).map_err(TrainError::Config)?;
         }
         let (c, replay) = match &latest {
             Some(dir) => {
                 let c = checkpoint::read_counters(dir).map_err(ckpt(dir))?;
-                let replay = checkpoint::restore(
-                    dir,
-                    &mut agent,
-                    &mut exploration,
-                    &nets,
-                    cfg.replay.clone(),
-                    learner,
-                )
-                .map_err(ckpt(dir))?;
+                let replay =
+                    checkpoint::restore(dir, method.as_mut(), &nets, cfg.replay.clone(), learner)
+                        .map_err(ckpt(dir))?;
                 (c, replay)
             }
             None => {
@@ -173,13 +164,13 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             CsvLog::open(&out.join("train.csv"), TRAIN_CSV_HEADER, c.train_rows, "train", &mut tb)?;
         let eval_csv =
             CsvLog::open(&out.join("eval.csv"), EVAL_CSV_HEADER, c.eval_rows, "eval", &mut tb)?;
-        let greedy_csv = if cfg.algo == Algo::Ibrl && cfg.ibrl.greedy_eval {
+        let greedy_csv = if method.evaluates_greedily() {
             let path = out.join("eval_greedy.csv");
             Some(CsvLog::open(&path, EVAL_CSV_HEADER, c.eval_rows, "eval_greedy", &mut tb)?)
         } else {
             None
         };
-        let pretrained = matches!(cfg.algo, Algo::Rft | Algo::Iql);
+        let pretrained = method.logs_diagnostics();
         if latest.is_some() && pretrained && out.join("pretrain.csv").is_file() {
             // Pretraining is not redone, but its gradient steps may lie past the START.
             let path = out.join("pretrain.csv");
@@ -202,8 +193,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             out,
             env,
             eval_envs: Vec::new(),
-            agent,
-            exploration,
+            method,
             replay,
             warmup: WarmupPolicy::Uniform,
             demo_buf,
@@ -227,92 +217,19 @@ impl<'a, F: EnvFactory> Run<'a, F> {
 
     /// 2. The method's pretraining, and the warm-up policy it leaves.
     pub(super) fn pretrain(&mut self, observer: &mut dyn Observer) -> Result<(), TrainError> {
-        let cfg = self.cfg;
-        match &mut self.agent {
-            Agent::Rft(r) => {
-                let (epochs, len) = (cfg.rft.pretrain_epochs, cfg.rft.pretrain_epoch_len);
-                let path = self.out.join("pretrain.csv");
-                let mut log = CsvLog::open(&path, EVAL_CSV_HEADER, 0, "pretrain", &mut self.tb)?;
-                for epoch in 0..epochs {
-                    for k in 0..len {
-                        let step = (epoch * len + k) as u64;
-                        let b = self.demo_buf.sample(
-                            &mut stream_rng(cfg.seed, Stream::Pretrain, step),
-                            r.td3.cfg.batch_size,
-                        );
-                        r.pretrain_step(&b);
-                        if k % 500 == 499 {
-                            observer.pretrain("rft", epoch * len + k + 1, epochs * len);
-                            stop_if_asked(observer)?;
-                        }
-                    }
-                    let policy = EvalPolicy::Mean(r.td3.actor_eval().clone());
-                    let step = ((epoch + 1) * len) as u64;
-                    let row = eval_round(
-                        cfg,
-                        self.factory,
-                        &mut self.eval_envs,
-                        &policy,
-                        epoch as u64,
-                        step,
-                    )?;
-                    log.append(&eval_csv(&row), &mut self.tb)?;
-                    observer.pretrain_eval("rft", &row);
-                }
-                if cfg.rft.reference == RftReference::Pretrained {
-                    r.set_reference_to_actor();
-                }
-                self.warmup = WarmupPolicy::Policy(EvalPolicy::Mean(r.td3.actor_eval().clone()));
-            }
-            Agent::Iql(q) => {
-                let (n, every) = (cfg.iql.offline_updates, cfg.iql.offline_eval_every);
-                let path = self.out.join("pretrain.csv");
-                // The file exists when an offline evaluation is due, as RFT's always does.
-                let mut log = match every > 0 && n >= every {
-                    true => {
-                        Some(CsvLog::open(&path, EVAL_CSV_HEADER, 0, "pretrain", &mut self.tb)?)
-                    }
-                    false => None,
-                };
-                let (diag, probe) = self.diag.as_mut().expect("IQL logs diag.csv");
-                let diag_path = diag.path().to_path_buf();
-                let mut diag_rows = |k: usize, q: &IqlAgent, s: Option<&IqlStats>| {
-                    let v = iql_values(q, probe, s);
-                    diag.rows("offline", k as u64, 0, &v).map_err(io_err(&diag_path))
-                };
-                diag_rows(0, q, None)?;
-                for k in 0..n {
-                    let mut rng = stream_rng(cfg.seed, Stream::Pretrain, k as u64);
-                    let b = self.replay.sample(&mut rng, q.cfg.batch_size);
-                    let s = q.update(&b, &mut rng);
-                    if k % 500 == 499 {
-                        observer.pretrain("iql", k + 1, n);
-                        stop_if_asked(observer)?;
-                        diag_rows(k + 1, q, Some(&s))?;
-                    }
-                    if let Some(log) = log.as_mut().filter(|_| (k + 1) % every == 0) {
-                        // `train_iql.py:540-545`: the mean action, after each offline epoch.
-                        let policy = EvalPolicy::GaussianMean(q.policy());
-                        let (round, step) = (((k + 1) / every - 1) as u64, (k + 1) as u64);
-                        let row = eval_round(
-                            cfg,
-                            self.factory,
-                            &mut self.eval_envs,
-                            &policy,
-                            round,
-                            step,
-                        )?;
-                        log.append(&eval_csv(&row), &mut self.tb)?;
-                        observer.pretrain_eval("iql", &row);
-                    }
-                }
-            }
-            Agent::Td3(_) => {
-                if let Exploration::Ibrl { choice, .. } = &self.exploration {
-                    self.warmup = WarmupPolicy::Policy(EvalPolicy::Mean(choice.bc.clone()));
-                }
-            }
-        }
+        let mut p = PretrainRun {
+            cfg: self.cfg,
+            factory: self.factory,
+            out: self.out,
+            eval_envs: &mut self.eval_envs,
+            demos: &self.demo_buf,
+            replay: &self.replay,
+            tb: &mut self.tb,
+            log: None,
+            diag: self.diag.as_mut(),
+            observer,
+        };
+        self.warmup = self.method.pretrain(&mut p)?;
         Ok(())
     }
 
@@ -357,15 +274,15 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             return Ok(());
         }
         let t0 = Instant::now();
-        let policy = self.exploration.eval_policy(&self.agent);
+        let policy = self.method.eval_policy();
         let round = self.c.step / every;
         let row =
             eval_round(self.cfg, self.factory, &mut self.eval_envs, &policy, round, self.c.step)?;
-        if let (Some(log), EvalPolicy::Ibrl { choice, .. }) = (&mut self.greedy_csv, &policy) {
-            let mut greedy = policy.clone();
-            if let EvalPolicy::Ibrl { choice: c, .. } = &mut greedy {
-                *c = IbrlChoice { greedy: true, ..choice.clone() };
-            }
+        let greedy = self.greedy_csv.as_mut().and_then(|log| {
+            let greedy = self.method.greedy_eval_policy(&policy)?;
+            Some((log, greedy))
+        });
+        if let Some((log, greedy)) = greedy {
             let (envs, step) = (&mut self.eval_envs, self.c.step);
             let g = eval_round(self.cfg, self.factory, envs, &greedy, round, step)?;
             log.append(&eval_csv(&g), &mut self.tb)?;
@@ -380,18 +297,13 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         Ok(())
     }
 
+    /// DGN's eq. 2 refit, when one is due (every 1000 steps from step 0).
     pub(super) fn refit_if_due(&mut self, observer: &mut dyn Observer) {
-        let (seed, k) = (self.cfg.seed, self.c.refits);
-        let mut rng = stream_rng(seed, Stream::Refit, k);
-        // Dropout masks come from burn's device RNG, seeded per refit.
-        let dropout_seed = stream_seed(seed, Stream::Refit, k) ^ 0x5EED;
         let t0 = Instant::now();
-        let refit = self.exploration.maybe_refit(&self.agent, self.c.step, &mut rng, dropout_seed);
+        let refit = self.method.refit_if_due(self.c.step);
         self.timings.dgn += t0.elapsed();
         if let Some(stats) = refit {
-            self.c.refits += 1;
             observer.refit(self.c.step, &stats);
-            self.c.last_refit = Some(stats);
         }
     }
 
@@ -421,7 +333,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let ep = self.episode.as_mut().expect("an episode in progress");
         let mut rng = stream_rng(seed, Stream::Exploration, self.c.step);
         let t0 = Instant::now();
-        let (a, source) = self.exploration.act(&mut self.agent, &ep.obs, &self.c.shutoff, &mut rng);
+        let (a, source) = self.method.act(&ep.obs, &mut rng);
         self.timings.acting += t0.elapsed();
         ep.bc_actions += (source == NoiseUsed::IbrlBc) as usize;
         ep.last_source = source;
@@ -458,38 +370,27 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             self.timings.replay += t0.elapsed();
         }
         self.c.shutoff.record(success);
+        self.method.episode_end(success);
         match error {
             Some(_) => self.c.env_failures.unstable_episodes += 1,
             None => self.c.env_failures.streak = 0,
         }
-        let ibrl = matches!(self.exploration, Exploration::Ibrl { .. });
-        let bc_share = ibrl.then(|| ep.bc_actions as f64 / length.max(1) as f64);
+        let bc_share =
+            self.method.logs_bc_share().then(|| ep.bc_actions as f64 / length.max(1) as f64);
         Some(Finished { noise: ep.last_source, success, length, ret: ep.ret, bc_share, error })
     }
 
     /// One update call every `update_every` env steps.
     pub(super) fn update_if_due(&mut self) {
-        let every = match &self.agent {
-            Agent::Iql(q) => q.cfg.update_every,
-            a => a.td3().expect("TD3").cfg.update_every,
-        };
+        let every = self.method.update_every();
         if !self.c.step.is_multiple_of(every) {
             return;
         }
         let t0 = Instant::now();
         let mut rng = stream_rng(self.cfg.seed, Stream::Update, self.c.updates);
-        let s = self.agent.update(&self.replay, &self.demo_buf, &mut rng, &mut self.batches);
+        let s = self.method.update(&self.replay, &self.demo_buf, &mut rng, &mut self.batches);
         if let Some((log, probe)) = self.diag.as_mut().filter(|_| online_due(self.c.updates)) {
-            let values = match (&self.agent, s.diag) {
-                (Agent::Iql(q), UpdateDiag::Iql(st)) => iql_values(q, probe, Some(&st)),
-                (Agent::Rft(r), UpdateDiag::Rft { bc_mse }) => rft_update_stats(
-                    s.rft_ratio.unwrap_or(0.0),
-                    bc_mse,
-                    r.cfg.bc_coef,
-                    s.update.actor_loss,
-                ),
-                _ => Vec::new(),
-            };
+            let values = self.method.diag_values(&s, probe);
             // A diagnostic that cannot be written stops nothing: the run is what matters.
             if let Err(e) = log.rows("online", self.c.updates, self.c.step, &values) {
                 eprintln!("warning: {}: {e}; diag.csv stops here", log.path().display());
@@ -536,7 +437,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             noise: f.noise,
             recent_success: self.c.shutoff.rate(),
             updates,
-            refit: self.c.last_refit,
+            refit: self.method.last_refit(),
             bc_share: f.bc_share,
             env_failures: self.c.env_failures,
             wall_s: self.wall(),
@@ -565,7 +466,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let t0 = Instant::now();
         self.c.wall_s = self.wall();
         let root = self.out.join("checkpoints");
-        let dir = checkpoint::save(&root, &self.agent, &self.exploration, &self.replay, &self.c)
+        let dir = checkpoint::save(&root, self.method.as_ref(), &self.replay, &self.c)
             .map_err(ckpt(&root))?;
         save_policy(&self.policy(), self.cfg, self.out)?;
         observer.checkpoint(self.c.step, &dir);
@@ -588,7 +489,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
 
     /// The agent's deterministic policy (see [`Policy`]).
     pub(super) fn policy(&self) -> Policy {
-        let eval = self.exploration.eval_policy(&self.agent);
+        let eval = self.method.eval_policy();
         Policy::new(eval, self.env.obs_dim(), self.env.action_dim())
     }
 
@@ -626,50 +527,11 @@ pub(super) fn fresh_counters(cfg: &TrainConfig) -> Counters {
         step: 0,
         episode: 0,
         updates: 0,
-        refits: 0,
         shutoff: ShutOff::new(&cfg.dgn),
-        last_refit: None,
         wall_s: 0.0,
         train_rows: 0,
         eval_rows: 0,
         env_failures: EnvFailures::default(),
-    }
-}
-
-/// The agent and exploration of `cfg.algo` (burn's RNG, seeded by the caller, initialises them).
-pub(super) fn build_method(
-    cfg: &TrainConfig,
-    nets: &NetsConfig,
-    demos: &[Trajectory],
-    bc_policy: Option<Actor>,
-    device: &Device,
-) -> (Agent, Exploration) {
-    let gaussian = Exploration::Gaussian { std: cfg.exploration_std };
-    match cfg.algo {
-        Algo::Rlpd => (Agent::Td3(Td3Agent::new(cfg.td3.clone(), nets, device)), gaussian),
-        Algo::Dgn => {
-            let agent = Td3Agent::new(cfg.td3.clone(), nets, device);
-            let dgn =
-                DataGuidedNoise::new(cfg.dgn.clone(), &nets.cov, &nets.global_cov, demos, device);
-            (Agent::Td3(agent), Exploration::Dgn(Box::new(dgn)))
-        }
-        Algo::Ibrl => {
-            let mut agent = Td3Agent::new(cfg.td3.clone(), nets, device);
-            let choice = IbrlChoice::new(bc_policy.expect("IBRL's BC policy"), &cfg.ibrl);
-            agent.bootstrap = Bootstrap::Ibrl(choice.clone());
-            (Agent::Td3(agent), Exploration::Ibrl { choice, std: cfg.exploration_std })
-        }
-        Algo::Rft => {
-            let agent = Td3Agent::new(cfg.td3.clone(), nets, device);
-            (Agent::Rft(Rft::new(agent, cfg.rft.clone())), gaussian)
-        }
-        Algo::Iql => {
-            let (obs_dim, action_dim) = (nets.actor.obs_dim, nets.actor.action_dim);
-            let agent =
-                IqlAgent::new(cfg.iql.clone(), obs_dim, action_dim, nets.actor.hidden, device);
-            (Agent::Iql(agent), Exploration::Policy)
-        }
-        Algo::Bc => unreachable!("BC runs without the env-step loop"),
     }
 }
 
