@@ -8,7 +8,7 @@ use dgn_core::{Algo, Silent, Timings};
 use envs::TaskKind;
 use serde::Serialize;
 
-use crate::train::{resolve_config, ConfigRequest};
+use crate::train::{resolve_config, ConfigRequest, Flags};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -64,14 +64,13 @@ pub fn bench_train(spec: &TrainBenchSpec) -> Result<TrainBench, String> {
     }
     let mut overrides: Vec<(String, String)> =
         SHORT_PRETRAINING.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    overrides.push(("steps".into(), spec.steps.to_string()));
-    overrides.push(("threads".into(), spec.threads.to_string()));
     overrides.extend(spec.overrides.iter().cloned());
     let req = ConfigRequest {
         file: None,
         task: Some(spec.task),
         algo: Some(spec.algo),
         preset: Some(spec.preset.clone()),
+        flags: Flags { steps: Some(spec.steps), threads: Some(spec.threads), ..Flags::default() },
         overrides,
     };
     let cfg = resolve_config(&req)?;

@@ -55,6 +55,13 @@ impl RunConfig {
         Ok(cfg)
     }
 
+    /// The config as a TOML table: `task` and the [`TrainConfig`] keys.
+    pub fn to_table(&self) -> toml::Table {
+        let mut t = toml::Table::try_from(&self.train).expect("a TrainConfig serialises");
+        t.insert("task".into(), toml::Value::String(self.task.name().into()));
+        t
+    }
+
     /// `task = "…"`, the line [`to_toml`](Self::to_toml) starts with.
     pub fn task_line(&self) -> String {
         format!("task = {}\n", toml::Value::String(self.task.name().into()))

@@ -60,8 +60,44 @@ pub struct ConfigRequest {
     pub task: Option<TaskKind>,
     pub algo: Option<Algo>,
     pub preset: Option<String>,
-    /// `(dotted key, value)` overrides, applied in order.
+    /// Typed settings (the command line's own flags), applied to the parsed config.
+    pub flags: Flags,
+    /// `(dotted key, value)` overrides (`--set`, a sweep's grid), applied last, in order.
     pub overrides: Vec<(String, String)>,
+}
+
+/// The settings `dgn train` has flags for, typed: each sets its field of the parsed config.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Flags {
+    pub seed: Option<u64>,
+    pub steps: Option<u64>,
+    pub eval_every: Option<u64>,
+    pub eval_episodes: Option<usize>,
+    pub threads: Option<usize>,
+    /// `demos.path`.
+    pub demos: Option<PathBuf>,
+    /// `demos.num`.
+    pub num_demos: Option<usize>,
+    /// `demos.filter`.
+    pub filter: Option<String>,
+}
+
+impl Flags {
+    fn apply(&self, cfg: &mut RunConfig) {
+        let t = &mut cfg.train;
+        t.seed = self.seed.unwrap_or(t.seed);
+        t.steps = self.steps.unwrap_or(t.steps);
+        t.eval_every = self.eval_every.unwrap_or(t.eval_every);
+        t.eval_episodes = self.eval_episodes.unwrap_or(t.eval_episodes);
+        t.threads = self.threads.unwrap_or(t.threads);
+        if let Some(p) = &self.demos {
+            t.demos.path = p.display().to_string();
+        }
+        t.demos.num = self.num_demos.unwrap_or(t.demos.num);
+        if let Some(f) = &self.filter {
+            t.demos.filter = f.clone();
+        }
+    }
 }
 
 /// The top-level keys a config file must give: those whose removal from a shipped config makes
@@ -94,25 +130,9 @@ pub fn resolve_config(req: &ConfigRequest) -> Result<RunConfig, String> {
             (origin, shipped_config(task, algo, preset)?.to_string())
         }
     };
-    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| format!("{origin}: {e}"))?;
-    let mut overrides = req.overrides.clone();
-    if req.file.is_some() {
-        // Explicit --task/--algo/--preset change a given file too.
-        if let Some(t) = req.task {
-            overrides.insert(0, ("task".into(), format!("\"{}\"", t.name())));
-        }
-        if let Some(a) = req.algo {
-            overrides.insert(0, ("algo".into(), format!("\"{}\"", a.name())));
-        }
-        if let Some(p) = &req.preset {
-            overrides.insert(0, ("preset".into(), format!("\"{p}\"")));
-        }
-    }
-    for (k, v) in &overrides {
-        set_toml_key(&mut doc, k, v).map_err(|e| format!("override {k}={v}: {e}"))?;
-    }
-    let cfg = RunConfig::from_table(doc).map_err(|e| {
-        let mut msg = format!("{origin} (with overrides): {e}");
+    let doc: toml::Table = toml::from_str(&text).map_err(|e| format!("{origin}: {e}"))?;
+    let mut cfg = RunConfig::from_table(doc).map_err(|e| {
+        let mut msg = format!("{origin}: {e}");
         if e.starts_with("missing field") {
             msg += &format!(
                 "; a config file needs the top-level keys {} (every other key has the official \
@@ -122,6 +142,21 @@ pub fn resolve_config(req: &ConfigRequest) -> Result<RunConfig, String> {
         }
         msg
     })?;
+    // Explicit --task/--algo/--preset change a given file too.
+    cfg.task = req.task.unwrap_or(cfg.task);
+    cfg.train.algo = req.algo.unwrap_or(cfg.train.algo);
+    if let Some(p) = &req.preset {
+        cfg.train.preset = dgn_core::Preset::parse(p).map_err(|e| format!("--preset: {e}"))?;
+    }
+    req.flags.apply(&mut cfg);
+    if !req.overrides.is_empty() {
+        // The one path through strings: `--set` names any key of the file.
+        let mut doc = cfg.to_table();
+        for (k, v) in &req.overrides {
+            set_toml_key(&mut doc, k, v).map_err(|e| format!("override {k}={v}: {e}"))?;
+        }
+        cfg = RunConfig::from_table(doc).map_err(|e| format!("{origin} (with overrides): {e}"))?;
+    }
     cfg.validate().map_err(|e| format!("{origin}: {e}"))?;
     Ok(cfg)
 }

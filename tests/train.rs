@@ -7,7 +7,7 @@ use std::process::Command;
 use dgn_core::{Algo, Env, TrainConfig};
 use dgn_rs::rl_env::{load_demos, state_keys, TaskEnv};
 use dgn_rs::train::RunConfig;
-use dgn_rs::train::{resolve_config, shipped_config, shipped_config_stem, ConfigRequest};
+use dgn_rs::train::{resolve_config, shipped_config, shipped_config_stem, ConfigRequest, Flags};
 use envs::TaskKind;
 
 const DEMOS: &str = "tests/fixtures/robomimic/dgn_written_lift.hdf5";
@@ -260,6 +260,25 @@ fn overrides_and_their_errors_name_the_key() {
     assert_eq!(c.td3.learner, dgn_core::Learner::Burn);
     let e = resolve_config(&req(&[("td3.learner", "\"gpu\"")])).unwrap_err();
     assert!(e.contains("gpu") && e.contains("fused") && e.contains("burn"), "{e}");
+}
+
+/// The command line's typed flags set their fields of the parsed config, with no trip through
+/// TOML strings; a `--set` of the same key still wins, as it is applied last.
+#[test]
+fn flags_set_typed_fields_and_a_set_of_the_same_key_wins() {
+    let flags = Flags {
+        seed: Some(9),
+        steps: Some(1234),
+        demos: Some("d/x.hdf5".into()),
+        num_demos: Some(7),
+        ..Flags::default()
+    };
+    let req = ConfigRequest { flags: flags.clone(), ..Default::default() };
+    let c = resolve_config(&req).unwrap();
+    assert_eq!((c.seed, c.steps, c.demos.path.as_str(), c.demos.num), (9, 1234, "d/x.hdf5", 7));
+    let set = vec![("steps".to_string(), "777".to_string())];
+    let c = resolve_config(&ConfigRequest { flags, overrides: set, ..Default::default() }).unwrap();
+    assert_eq!((c.seed, c.steps), (9, 777));
 }
 
 /// A real (tiny) Lift run through the CLI: small nets and budget, two fixture demos.

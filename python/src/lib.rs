@@ -806,7 +806,7 @@ fn train(
             }
             let task = task.map(parse_task).transpose()?;
             let algo = algo.map(dgn_core::Algo::parse).transpose().map_err(value_err)?;
-            ConfigRequest { file: config, task, algo, preset, overrides }
+            ConfigRequest { file: config, task, algo, preset, overrides, ..Default::default() }
         };
         let cfg = resolve_config(&req).map_err(value_err)?;
         if !cfg.demos.path.is_empty() && !Path::new(&cfg.demos.path).is_file() {

@@ -173,7 +173,7 @@ enum Bench {
         #[arg(long)]
         default_malloc: bool,
         /// The critic's implementation: fused (default) or burn (the reference path).
-        #[arg(long, default_value = "fused", value_parser = parse_learner)]
+        #[arg(long, default_value = "fused", value_parser = dgn_core::Learner::parse)]
         learner: dgn_core::Learner,
         /// Where the learner runs: cpu, or cuda[:N] (a build with --features cuda; the learner
         /// is then burn's).
@@ -245,14 +245,6 @@ fn bench_render(
         );
     }
     Ok(())
-}
-
-fn parse_learner(s: &str) -> Result<dgn_core::Learner, String> {
-    match s {
-        "fused" => Ok(dgn_core::Learner::Fused),
-        "burn" => Ok(dgn_core::Learner::Burn),
-        _ => Err(format!("unknown critic path {s:?}: expected fused or burn")),
-    }
 }
 
 #[derive(clap::Args)]
@@ -454,46 +446,38 @@ fn sweep(a: SweepArgs) -> CliResult {
 }
 
 fn train(a: TrainArgs) -> CliResult {
-    use dgn_rs::train::{resolve_config, ConfigRequest};
+    use dgn_rs::train::{resolve_config, ConfigRequest, Flags};
     let (cfg, out, resume) = if let Some(dir) = &a.resume {
         let file = dir.join("config.toml");
         if !file.is_file() {
             return Err(format!("--resume {}: no config.toml there", dir.display()).into());
         }
-        let mut overrides = Vec::new();
-        if let Some(t) = a.threads {
-            overrides.push(("threads".to_string(), t.to_string()));
-        }
-        let req = ConfigRequest { file: Some(file), overrides, ..Default::default() };
+        let flags = Flags { threads: a.threads, ..Flags::default() };
+        let req = ConfigRequest { file: Some(file), flags, ..Default::default() };
         (resolve_config(&req)?, dir.clone(), true)
     } else {
-        let mut overrides: Vec<(String, String)> = Vec::new();
-        let mut put = |k: &str, v: Option<String>| {
-            if let Some(v) = v {
-                overrides.push((k.to_string(), v));
-            }
-        };
-        let quoted = |s: &str| toml::Value::String(s.to_string()).to_string();
-        put("seed", a.seed.map(|v| v.to_string()));
-        put("steps", a.steps.map(|v| v.to_string()));
-        put("eval_every", a.eval_every.map(|v| v.to_string()));
-        put("eval_episodes", a.eval_episodes.map(|v| v.to_string()));
-        put("threads", a.threads.map(|v| v.to_string()));
-        put("demos.path", a.demos.as_ref().map(|p| quoted(&p.display().to_string())));
-        put("demos.num", a.num_demos.map(|v| v.to_string()));
-        put("demos.filter", a.filter.as_deref().map(quoted));
-        overrides.extend(parse_sets(&a.set)?);
         if let Some(p) = &a.demos {
             if !p.is_file() {
                 return Err(format!("--demos {}: no such file", p.display()).into());
             }
         }
+        let flags = Flags {
+            seed: a.seed,
+            steps: a.steps,
+            eval_every: a.eval_every,
+            eval_episodes: a.eval_episodes,
+            threads: a.threads,
+            demos: a.demos.clone(),
+            num_demos: a.num_demos,
+            filter: a.filter.clone(),
+        };
         let req = ConfigRequest {
             file: a.config.clone(),
             task: a.task,
             algo: a.algo,
             preset: a.preset.clone(),
-            overrides,
+            flags,
+            overrides: parse_sets(&a.set)?,
         };
         let cfg = resolve_config(&req)?;
         let out = a.out.clone().unwrap_or_else(|| {

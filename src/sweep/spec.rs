@@ -331,6 +331,7 @@ impl Spec {
             task: Some(task),
             algo: Some(algo),
             preset: Some(self.preset.clone()),
+            flags: Default::default(),
             overrides: overrides.clone(),
         };
         let cfg = resolve_config(&req)?;

@@ -23,6 +23,7 @@
 
 use rand::rngs::StdRng;
 
+use super::grasp::{self, GraspTol};
 use super::*;
 use crate::math::Vec3;
 
@@ -32,6 +33,15 @@ const WALL_TOP: f64 = 0.90;
 const TARGET_Y: [f64; 2] = [0.28, 0.525];
 /// Grip site above the can's body origin when grasped.
 const GRASP_DZ: f64 = 0.012;
+/// The grasp phases' thresholds.
+const TOL: GraspTol = GraspTol {
+    hover_xy: 0.01,
+    hover_z: 0.02,
+    settle: 0.006,
+    rot: 0.15,
+    grasp_z: 0.008,
+    grasp_xy: 0.008,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
@@ -200,39 +210,30 @@ impl Expert for CanExpert {
                     hover
                 };
                 let a = mover.toward(env, target, Some(&rot), 1.0);
-                let settled = mover.step_dist < 0.006;
-                if xy_dist(hover, pos) < 0.01
-                    && (hover[2] - pos[2]).abs() < 0.02
-                    && settled
-                    && rot_dist(&rot, &cur) < 0.15
-                {
+                if TOL.settled_over((pos, &cur), hover, &rot, mover.step_dist) {
                     self.set(Phase::Descend);
                 }
                 with_gripper(a, -1.0)
             }
             Phase::Descend => {
-                let z =
-                    if xy_dist(grasp, pos) > 0.012 { pos[2].max(can[2] + 0.05) } else { grasp[2] };
-                let a = mover.toward(env, [grasp[0], grasp[1], z], Some(&rot), 0.7);
-                if (pos[2] - grasp[2]).abs() < 0.008 && xy_dist(grasp, pos) < 0.008 {
+                let target = grasp::descend_target(pos, grasp, can[2], 0.012, 0.05);
+                let a = mover.toward(env, target, Some(&rot), 0.7);
+                if TOL.at_grasp(pos, grasp, false) {
                     self.set(Phase::Close);
                 }
                 with_gripper(a, -1.0)
             }
             Phase::Close => {
-                let a = mover.toward(env, grasp, Some(&rot), 0.3);
-                if self.t_phase >= plan.settle + 4 {
+                let (a, done) = grasp::close(mover, env, grasp, &rot, (self.t_phase, plan.settle));
+                if done {
                     self.set(Phase::Lift);
                 }
-                with_gripper(a, 1.0)
+                a
             }
             Phase::Lift => {
                 let target = [pos[0], pos[1], carry_z];
                 let a = mover.toward(env, target, Some(&rot), 0.8);
-                if self.missing && self.t_phase >= 5 {
-                    self.missing = false;
-                    self.set(Phase::Recover);
-                } else if self.t_phase > 4 && !held {
+                if grasp::grasp_lost(&mut self.missing, self.t_phase, held) {
                     self.set(Phase::Recover);
                 } else if pos[2] > WALL_TOP + bottom_to_grip + 0.01
                     && (!plan.l_shaped || pos[2] > carry_z - 0.02)
@@ -268,11 +269,11 @@ impl Expert for CanExpert {
                 with_gripper(a, 1.0)
             }
             Phase::Release => {
-                let a = mover.toward(env, pos, Some(&rot), 0.3);
-                if self.t_phase >= 4 {
+                let (a, done) = grasp::release(mover, env, pos, Some(&rot), self.t_phase);
+                if done {
                     self.set(Phase::Retreat);
                 }
-                with_gripper(a, -1.0)
+                a
             }
             Phase::Retreat => {
                 let a = mover.toward(env, [pos[0], pos[1], carry_z], Some(&rot), 0.8);
@@ -283,11 +284,11 @@ impl Expert for CanExpert {
                 with_gripper(a, -1.0)
             }
             Phase::Recover => {
-                let a = mover.toward(env, [pos[0], pos[1], pos[2] + 0.03], Some(&rot), 0.5);
-                if self.t_phase >= 4 {
+                let (a, done) = grasp::recover(mover, env, pos, &rot, self.t_phase);
+                if done {
                     self.set(Phase::Approach);
                 }
-                with_gripper(a, -1.0)
+                a
             }
         }
     }

@@ -15,6 +15,7 @@
 
 use rand::rngs::StdRng;
 
+use super::grasp;
 use super::*;
 use crate::math::Vec3;
 
@@ -197,10 +198,7 @@ impl Expert for LiftExpert {
                 with_gripper(a, -1.0)
             }
             Phase::Descend => {
-                // Finish the xy alignment before the fingers reach the cube.
-                let z =
-                    if xy_dist(grasp, pos) > 0.01 { pos[2].max(cube[2] + 0.03) } else { grasp[2] };
-                let target = [grasp[0], grasp[1], z];
+                let target = grasp::descend_target(pos, grasp, cube[2], 0.01, 0.03);
                 let a =
                     mover.toward(env, target, Some(&rot), plan.descend_speed / plan.motion.speed);
                 if (pos[2] - grasp[2]).abs() < 0.006 && xy_dist(grasp, pos) < 0.008 {
@@ -209,12 +207,12 @@ impl Expert for LiftExpert {
                 with_gripper(a, -1.0)
             }
             Phase::Close => {
-                let a = mover.toward(env, grasp, Some(&rot), 0.3);
-                if self.t_phase >= plan.settle + 4 {
+                let (a, done) = grasp::close(mover, env, grasp, &rot, (self.t_phase, plan.settle));
+                if done {
                     self.lift_z = pos[2] + 0.12;
                     self.set(Phase::Lift);
                 }
-                with_gripper(a, 1.0)
+                a
             }
             Phase::Lift => {
                 let target = [pos[0], pos[1], self.lift_z];

@@ -26,6 +26,7 @@ use crate::sim::SimResult;
 use crate::{RobosuiteEnv, TaskKind};
 
 pub mod can;
+pub mod grasp;
 pub mod lift;
 pub mod square;
 pub mod tool_hang;

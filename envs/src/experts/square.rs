@@ -22,6 +22,7 @@
 
 use rand::rngs::StdRng;
 
+use super::grasp::{self, GraspTol};
 use super::*;
 use crate::math::Vec3;
 
@@ -30,6 +31,15 @@ const PEG: [f64; 2] = [0.23, 0.10];
 const PEG_TOP: f64 = 0.95;
 /// Half-thickness of the nut.
 const NUT_HALF: f64 = 0.01;
+/// The grasp phases' thresholds.
+const TOL: GraspTol = GraspTol {
+    hover_xy: 0.008,
+    hover_z: 0.02,
+    settle: 0.005,
+    rot: 0.1,
+    grasp_z: 0.006,
+    grasp_xy: 0.006,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
@@ -235,24 +245,16 @@ impl Expert for SquareExpert {
                     hover
                 };
                 let a = mover.toward(env, target, Some(&rot), 1.0);
-                if xy_dist(hover, pos) < 0.008
-                    && (hover[2] - pos[2]).abs() < 0.02
-                    && mover.step_dist < 0.005
-                    && rot_dist(&rot, &cur) < 0.1
-                {
+                if TOL.settled_over((pos, &cur), hover, &rot, mover.step_dist) {
                     self.set(Phase::Descend);
                 }
                 with_gripper(a, -1.0)
             }
             Phase::Descend => {
-                let z = if xy_dist(grasp, pos) > 0.01 {
-                    pos[2].max(n.centre[2] + 0.04)
-                } else {
-                    grasp[2]
-                };
-                let a = mover.toward(env, [grasp[0], grasp[1], z], Some(&rot), 0.7);
-                let stuck = self.t_phase > 30 && mover.step_dist < 0.001;
-                if ((pos[2] - grasp[2]).abs() < 0.006 || stuck) && xy_dist(grasp, pos) < 0.006 {
+                let target = grasp::descend_target(pos, grasp, n.centre[2], 0.01, 0.04);
+                let a = mover.toward(env, target, Some(&rot), 0.7);
+                let stuck = grasp::stuck(self.t_phase, mover.step_dist);
+                if TOL.at_grasp(pos, grasp, stuck) {
                     self.set(Phase::Close);
                 } else if stuck && self.t_phase > 45 {
                     self.set(Phase::Recover);
@@ -260,21 +262,18 @@ impl Expert for SquareExpert {
                 with_gripper(a, -1.0)
             }
             Phase::Close => {
-                let a = mover.toward(env, grasp, Some(&rot), 0.3);
-                if self.t_phase >= plan.settle + 4 {
+                let (a, done) = grasp::close(mover, env, grasp, &rot, (self.t_phase, plan.settle));
+                if done {
                     let nut_yaw = yaw_of_x(&n.mat);
                     self.nut_yaw = self.choose_nut_yaw(env, nut_yaw, plan.far_yaw);
                     self.set(Phase::Lift);
                 }
-                with_gripper(a, 1.0)
+                a
             }
             Phase::Lift => {
                 let target = [pos[0], pos[1], carry_nut_z - rel[2] + 0.01];
                 let a = mover.toward(env, target, Some(&rot), 0.8);
-                if self.missing && self.t_phase >= 5 {
-                    self.missing = false;
-                    self.set(Phase::Recover);
-                } else if self.t_phase > 4 && !held {
+                if grasp::grasp_lost(&mut self.missing, self.t_phase, held) {
                     self.set(Phase::Recover);
                 } else if n.centre[2] > carry_nut_z - 0.015 {
                     mover.reset_integral();
@@ -331,11 +330,11 @@ impl Expert for SquareExpert {
                 }
             }
             Phase::Release => {
-                let a = mover.toward(env, pos, None, 0.3);
-                if self.t_phase >= 4 {
+                let (a, done) = grasp::release(mover, env, pos, None, self.t_phase);
+                if done {
                     self.set(Phase::Retreat);
                 }
-                with_gripper(a, -1.0)
+                a
             }
             Phase::Retreat => {
                 let a = mover.toward(env, [pos[0], pos[1], pos[2] + 0.05], None, 0.6);
@@ -346,12 +345,12 @@ impl Expert for SquareExpert {
                 with_gripper(a, -1.0)
             }
             Phase::Recover => {
-                let a = mover.toward(env, [pos[0], pos[1], pos[2] + 0.03], Some(&rot), 0.5);
-                if self.t_phase >= 4 {
+                let (a, done) = grasp::recover(mover, env, pos, &rot, self.t_phase);
+                if done {
                     self.choose_grasp(env);
                     self.set(Phase::Approach);
                 }
-                with_gripper(a, -1.0)
+                a
             }
         }
     }

@@ -38,6 +38,7 @@
 
 use rand::rngs::StdRng;
 
+use super::grasp::{self, GraspTol};
 use super::*;
 use crate::math::Vec3;
 
@@ -54,6 +55,15 @@ const HOOK_S: f64 = 0.00375;
 const HOOK_H: f64 = 0.016;
 /// Height of the ring's top bar centre above the arm's centre line once hooked.
 const TOP_H: f64 = 0.0095;
+/// The grasp phases' thresholds (the frame's post and the tool alike).
+const TOL: GraspTol = GraspTol {
+    hover_xy: 0.006,
+    hover_z: 0.015,
+    settle: 0.004,
+    rot: 0.08,
+    grasp_z: 0.005,
+    grasp_xy: 0.005,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
@@ -259,22 +269,108 @@ impl Expert for ToolHangExpert {
     }
 
     fn act(&mut self, env: &RobosuiteEnv) -> [f64; 7] {
-        let plan = self.plan.clone().expect("reset before act");
+        self.t_phase += 1;
+        let s = Scene::of(self.plan.clone().expect("reset before act"), env, self.yaw);
+        match self.phase {
+            Phase::FApproach
+            | Phase::FDescend
+            | Phase::FClose
+            | Phase::FLift
+            | Phase::FTurn
+            | Phase::FAlign
+            | Phase::FInsert
+            | Phase::FRelease
+            | Phase::FBack
+            | Phase::FPushAbove
+            | Phase::FPush => self.frame(env, &s),
+            Phase::TApproach | Phase::TDescend | Phase::TClose | Phase::TLift => self.tool(env, &s),
+            _ => self.hang(env, &s),
+        }
+    }
+
+    fn phase(&self) -> &'static str {
+        match self.phase {
+            Phase::FApproach => "f-approach",
+            Phase::FDescend => "f-descend",
+            Phase::FClose => "f-close",
+            Phase::FLift => "f-lift",
+            Phase::FTurn => "f-turn",
+            Phase::FAlign => "f-align",
+            Phase::FInsert => "f-insert",
+            Phase::FRelease => "f-release",
+            Phase::FBack => "f-back",
+            Phase::FPushAbove => "f-push-above",
+            Phase::FPush => "f-push",
+            Phase::TApproach => "t-approach",
+            Phase::TDescend => "t-descend",
+            Phase::TClose => "t-close",
+            Phase::TLift => "t-lift",
+            Phase::TTurn => "t-turn",
+            Phase::TPre => "t-pre",
+            Phase::THook => "t-hook",
+            Phase::TDrop => "t-drop",
+            Phase::TSwing => "t-swing",
+            Phase::TRelease => "t-release",
+            Phase::TBack => "t-back",
+            Phase::Done => "done",
+        }
+    }
+}
+
+/// What every stage of [`ToolHangExpert::act`] reads of the scene at a step.
+struct Scene {
+    plan: Plan,
+    id: Ids,
+    /// The grip site.
+    pos: Vec3,
+    cur: Mat3,
+    fmat: Mat3,
+    tmat: Mat3,
+    /// The frame's tip.
+    tip: Vec3,
+    stand: Vec3,
+    /// The stand's tube, in the plane.
+    tube: [f64; 2],
+    /// Straight down at the expert's grasp yaw.
+    down: Mat3,
+}
+
+impl Scene {
+    fn of(plan: Plan, env: &RobosuiteEnv, yaw: f64) -> Scene {
         let id = ids(env);
         let d = env.data();
         let (pos, cur) = grip_pose(env);
-        self.t_phase += 1;
-        let fmat = d.body_xmat(id.frame);
-        let tmat = d.body_xmat(id.tool);
-        let tip = d.site_xpos(id.tip);
         let stand = d.body_xpos(id.stand);
-        let tube = [stand[0] + MOUNT[0], stand[1] + MOUNT[1]];
-        let down = down_yaw(self.yaw);
+        Scene {
+            plan,
+            fmat: d.body_xmat(id.frame),
+            tmat: d.body_xmat(id.tool),
+            tip: d.site_xpos(id.tip),
+            tube: [stand[0] + MOUNT[0], stand[1] + MOUNT[1]],
+            down: down_yaw(yaw),
+            id,
+            pos,
+            cur,
+            stand,
+        }
+    }
+
+    /// Gripper orientation that brings an object from `now` to `goal`.
+    fn carry(&self, goal: &Mat3, now: &Mat3) -> Mat3 {
+        math::matmul(&math::matmul(goal, &math::transpose(now)), &self.cur)
+    }
+}
+
+/// The three stages of the task: the frame into the stand, the tool picked up, the tool hung.
+impl ToolHangExpert {
+    /// Stage 1: grasp the frame, turn it upright, insert its tip into the stand's tube (pressing it home from above if it sticks high).
+    fn frame(&mut self, env: &RobosuiteEnv, s: &Scene) -> [f64; 7] {
+        let Scene { plan, id, pos, cur, fmat, tip, stand, tube, down, .. } = s;
+        let (pos, cur, fmat, tip, stand, tube, down) =
+            (*pos, *cur, *fmat, *tip, *stand, *tube, *down);
+        let d = env.data();
         let mover = self.mover.as_mut().expect("reset before act");
-        // Gripper orientation that brings an object from `now` to `goal`.
-        let carry = |goal: &Mat3, now: &Mat3| {
-            math::matmul(&math::matmul(goal, &math::transpose(now)), &cur)
-        };
+        let carry = |goal: &Mat3, now: &Mat3| s.carry(goal, now);
         match self.phase {
             Phase::FApproach | Phase::FDescend | Phase::FClose => {
                 let g = d.geom_xpos(id.grip_geom);
@@ -283,31 +379,26 @@ impl Expert for ToolHangExpert {
                 match self.phase {
                     Phase::FApproach => {
                         let a = mover.toward(env, hover, Some(&down), 1.0);
-                        if xy_dist(hover, pos) < 0.006
-                            && (hover[2] - pos[2]).abs() < 0.015
-                            && mover.step_dist < 0.004
-                            && rot_dist(&down, &cur) < 0.08
-                        {
+                        if TOL.settled_over((pos, &cur), hover, &down, mover.step_dist) {
                             self.set(Phase::FDescend);
                         }
                         with_gripper(a, -1.0)
                     }
                     Phase::FDescend => {
                         let a = mover.toward(env, grasp, Some(&down), 0.5);
-                        let stuck = self.t_phase > 30 && mover.step_dist < 0.001;
-                        if ((pos[2] - grasp[2]).abs() < 0.005 || stuck)
-                            && xy_dist(grasp, pos) < 0.005
-                        {
+                        let stuck = grasp::stuck(self.t_phase, mover.step_dist);
+                        if TOL.at_grasp(pos, grasp, stuck) {
                             self.set(Phase::FClose);
                         }
                         with_gripper(a, -1.0)
                     }
                     _ => {
-                        let a = mover.toward(env, grasp, Some(&down), 0.3);
-                        if self.t_phase >= plan.settle + 4 {
+                        let t = (self.t_phase, plan.settle);
+                        let (a, done) = grasp::close(mover, env, grasp, &down, t);
+                        if done {
                             self.set(Phase::FLift);
                         }
-                        with_gripper(a, 1.0)
+                        a
                     }
                 }
             }
@@ -407,7 +498,7 @@ impl Expert for ToolHangExpert {
                 let back = [back[0], back[1], back[2] + if clear { 0.1 } else { 0.0 }];
                 let a = mover.toward(env, back, None, 0.5);
                 if (clear && math::norm(math::sub(back, pos)) < 0.02) || self.t_phase > 40 {
-                    self.yaw = tool_grasp_yaw(env, &id);
+                    self.yaw = tool_grasp_yaw(env, id);
                     // A frame left wedged high in the tube is pressed home from above.
                     let home = tip[2] < stand[2] - 0.075 + 0.04;
                     self.set(if home { Phase::TApproach } else { Phase::FPushAbove });
@@ -448,6 +539,17 @@ impl Expert for ToolHangExpert {
                 }
                 with_gripper(a, 1.0)
             }
+            _ => unreachable!("frame stage in phase {:?}", self.phase),
+        }
+    }
+
+    /// Stage 2: grasp the tool lying on the table and lift it.
+    fn tool(&mut self, env: &RobosuiteEnv, s: &Scene) -> [f64; 7] {
+        let Scene { plan, id, pos, cur, down, .. } = s;
+        let (pos, cur, down) = (*pos, *cur, *down);
+        let d = env.data();
+        let mover = self.mover.as_mut().expect("reset before act");
+        match self.phase {
             Phase::TApproach | Phase::TDescend | Phase::TClose => {
                 let t = d.body_xpos(id.tool);
                 let grasp = [t[0], t[1], t[2].max(0.818)];
@@ -460,31 +562,26 @@ impl Expert for ToolHangExpert {
                             hover
                         };
                         let a = mover.toward(env, target, Some(&down), 1.0);
-                        if xy_dist(hover, pos) < 0.006
-                            && (hover[2] - pos[2]).abs() < 0.015
-                            && mover.step_dist < 0.004
-                            && rot_dist(&down, &cur) < 0.08
-                        {
+                        if TOL.settled_over((pos, &cur), hover, &down, mover.step_dist) {
                             self.set(Phase::TDescend);
                         }
                         with_gripper(a, -1.0)
                     }
                     Phase::TDescend => {
                         let a = mover.toward(env, grasp, Some(&down), 0.5);
-                        let stuck = self.t_phase > 30 && mover.step_dist < 0.001;
-                        if ((pos[2] - grasp[2]).abs() < 0.005 || stuck)
-                            && xy_dist(grasp, pos) < 0.005
-                        {
+                        let stuck = grasp::stuck(self.t_phase, mover.step_dist);
+                        if TOL.at_grasp(pos, grasp, stuck) {
                             self.set(Phase::TClose);
                         }
                         with_gripper(a, -1.0)
                     }
                     _ => {
-                        let a = mover.toward(env, grasp, Some(&down), 0.3);
-                        if self.t_phase >= plan.settle + 4 {
+                        let t = (self.t_phase, plan.settle);
+                        let (a, done) = grasp::close(mover, env, grasp, &down, t);
+                        if done {
                             self.set(Phase::TLift);
                         }
-                        with_gripper(a, 1.0)
+                        a
                     }
                 }
             }
@@ -495,6 +592,18 @@ impl Expert for ToolHangExpert {
                 }
                 with_gripper(a, 1.0)
             }
+            _ => unreachable!("tool stage in phase {:?}", self.phase),
+        }
+    }
+
+    /// Stage 3: turn the tool, hook its ring over the frame's arm, swing it down, let go.
+    fn hang(&mut self, env: &RobosuiteEnv, s: &Scene) -> [f64; 7] {
+        let Scene { plan, id, pos, cur, tmat, .. } = s;
+        let (pos, cur, tmat) = (*pos, *cur, *tmat);
+        let d = env.data();
+        let mover = self.mover.as_mut().expect("reset before act");
+        let carry = |goal: &Mat3, now: &Mat3| s.carry(goal, now);
+        match self.phase {
             Phase::TTurn | Phase::TPre | Phase::THook | Phase::TDrop | Phase::TSwing => {
                 let hang = d.site_xpos(id.hang);
                 let inter = d.site_xpos(id.inter);
@@ -588,34 +697,7 @@ impl Expert for ToolHangExpert {
                 }
                 with_gripper(a, -1.0)
             }
-        }
-    }
-
-    fn phase(&self) -> &'static str {
-        match self.phase {
-            Phase::FApproach => "f-approach",
-            Phase::FDescend => "f-descend",
-            Phase::FClose => "f-close",
-            Phase::FLift => "f-lift",
-            Phase::FTurn => "f-turn",
-            Phase::FAlign => "f-align",
-            Phase::FInsert => "f-insert",
-            Phase::FRelease => "f-release",
-            Phase::FBack => "f-back",
-            Phase::FPushAbove => "f-push-above",
-            Phase::FPush => "f-push",
-            Phase::TApproach => "t-approach",
-            Phase::TDescend => "t-descend",
-            Phase::TClose => "t-close",
-            Phase::TLift => "t-lift",
-            Phase::TTurn => "t-turn",
-            Phase::TPre => "t-pre",
-            Phase::THook => "t-hook",
-            Phase::TDrop => "t-drop",
-            Phase::TSwing => "t-swing",
-            Phase::TRelease => "t-release",
-            Phase::TBack => "t-back",
-            Phase::Done => "done",
+            _ => unreachable!("hang stage in phase {:?}", self.phase),
         }
     }
 }
