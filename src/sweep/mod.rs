@@ -103,7 +103,7 @@ pub fn prepare_datasets(sweep_dir: &Path, manifest: &Manifest) -> Result<(), Str
         if cfg.demos.num == 0 {
             continue;
         }
-        let task = envs::TaskKind::parse(&run.task).ok_or(format!("unknown task {}", run.task))?;
+        let task = cfg.task;
         match &run.dataset {
             // `cfg.demos.path` is the dataset's path resolved in `sweep_dir`.
             Some(d) if done.insert(d.path.clone()) && !Path::new(&cfg.demos.path).is_file() => {

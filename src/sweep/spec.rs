@@ -27,7 +27,8 @@ pub struct Spec {
     /// `paper` or `cpu`: which shipped configs (`configs/<task>_<algo>[_cpu].toml`) are the base.
     #[serde(default = "default_preset")]
     pub preset: String,
-    pub tasks: Vec<String>,
+    /// Tasks by name (`lift`, `can`, `square`, `tool_hang`).
+    pub tasks: Vec<TaskKind>,
     /// Names of `[method.<name>]` tables, or plain algorithms (`dgn`, `rlpd`, …).
     pub methods: Vec<String>,
     pub seeds: Vec<u64>,
@@ -58,7 +59,18 @@ pub struct Spec {
     /// `"seed"` (seed 1 of every method, then seed 2, …), so a sweep cut short holds a seed
     /// of every curve.
     #[serde(default)]
-    pub order: Option<String>,
+    pub order: Order,
+}
+
+/// The order a sweep starts its runs in (`order`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Order {
+    /// Each method's seeds together.
+    #[default]
+    Method,
+    /// Seed 1 of every method, then seed 2, …
+    Seed,
 }
 
 fn default_preset() -> String {
@@ -69,7 +81,7 @@ fn default_preset() -> String {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MethodSpec {
-    pub algo: String,
+    pub algo: Algo,
     #[serde(default)]
     pub label: Option<String>,
     /// A config file instead of the shipped one, relative to the spec; `{task}` is substituted.
@@ -183,11 +195,6 @@ impl Spec {
             ));
         }
         dgn_core::Preset::parse(&self.preset).map_err(|e| format!("`preset`: {e}"))?;
-        for t in &self.tasks {
-            TaskKind::parse(t).ok_or_else(|| {
-                format!("`tasks`: unknown task {t:?}; expected lift, can, square or tool_hang")
-            })?;
-        }
         let mut seen = std::collections::BTreeSet::new();
         for m in &self.methods {
             if !seen.insert(m) {
@@ -201,9 +208,6 @@ impl Spec {
             }
         }
         grid_axes(&self.grid).map_err(|e| format!("[grid]: {e}"))?;
-        if let Some(o) = self.order.as_deref().filter(|o| !matches!(*o, "method" | "seed")) {
-            return Err(format!("`order` = {o:?}: expected \"method\" or \"seed\""));
-        }
         if let Some(store) = &self.store {
             if store.trim().is_empty() {
                 return Err("`store` is empty: give a directory, relative to the sweep's".into());
@@ -223,14 +227,14 @@ impl Spec {
         let m = match self.method.get(name) {
             Some(m) => m.clone(),
             None => {
-                if Algo::parse(name).is_err() {
+                let Ok(algo) = Algo::parse(name) else {
                     return Err(format!(
                         "method {name:?} is not an algorithm ({}) and the spec has no [method.{name}] table",
                         algo_names()
                     ));
-                }
+                };
                 MethodSpec {
-                    algo: name.into(),
+                    algo,
                     label: None,
                     config: None,
                     set: Default::default(),
@@ -240,13 +244,6 @@ impl Spec {
                 }
             }
         };
-        Algo::parse(&m.algo).map_err(|_| {
-            format!(
-                "[method.{name}] algo = {:?}: this dgn-rs has no such method ({})",
-                m.algo,
-                algo_names()
-            )
-        })?;
         grid_axes(&m.grid).map_err(|e| format!("[method.{name}.grid]: {e}"))?;
         if let Some(d) = &m.demos {
             if !self.datasets.contains_key(d) {
@@ -266,11 +263,11 @@ impl Spec {
         extra: &[(String, String)],
     ) -> Result<Vec<PlannedRun>, String> {
         let mut runs = Vec::new();
-        for task in &self.tasks {
-            let kind = TaskKind::parse(task).expect("checked");
+        for &kind in &self.tasks {
+            let task = kind.name();
             for name in &self.methods {
                 let m = self.method_spec(name)?;
-                let algo = Algo::parse(&m.algo).expect("checked");
+                let algo = m.algo;
                 let mut axes = grid_axes(&self.grid)?;
                 axes.extend(grid_axes(&m.grid)?);
                 for point in grid_points(&axes) {
@@ -283,7 +280,7 @@ impl Spec {
                 }
             }
         }
-        if self.order.as_deref() == Some("seed") {
+        if self.order == Order::Seed {
             // Stable: within a seed, the task, method and grid order stays.
             runs.sort_by_key(|r| self.seeds.iter().position(|&s| s == r.seed));
         }
@@ -338,7 +335,7 @@ impl Spec {
         let key = self.store.as_ref().map(|_| format!("{:016x}", run_key(&cfg, dataset.as_ref())));
         let dir = match (&self.store, &key) {
             (Some(store), Some(key)) => {
-                format!("{}/{}/{}-{key}", store.trim_end_matches('/'), task.name(), m.algo)
+                format!("{}/{}/{}-{key}", store.trim_end_matches('/'), task.name(), m.algo.name())
             }
             _ => {
                 let mut dir = format!("{}/{name}", task.name());

@@ -107,14 +107,14 @@ fn bad_specs_are_clear_errors() {
             "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[grid]\n\"demos.num\" = 5\n",
             "`demos.num` must be an array",
         ),
-        ("name = \"t\"\ntasks = [\"lfit\"]\nmethods = [\"dgn\"]\nseeds = [1]\n", "unknown task \"lfit\""),
+        ("name = \"t\"\ntasks = [\"lfit\"]\nmethods = [\"dgn\"]\nseeds = [1]\n", "unknown variant `lfit`, expected one of `lift`, `can`, `square`, `tool_hang`"),
         (
             "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"sacfd\"]\nseeds = [1]\n",
             "method \"sacfd\" is not an algorithm (rlpd, dgn, ibrl, rft, iql, bc) and the spec has no [method.sacfd] table",
         ),
         (
             "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"x\"]\nseeds = [1]\n[method.x]\nalgo = \"calql\"\n",
-            "[method.x] algo = \"calql\": this dgn-rs has no such method",
+            "unknown variant `calql`, expected one of `rlpd`, `dgn`, `ibrl`, `rft`, `iql`, `bc`",
         ),
         (
             "name = \"t\"\ntasks = [\"lift\"]\nmethods = [\"dgn\"]\nseeds = [1]\n[method.y]\nalgo = \"dgn\"\n",
@@ -451,7 +451,12 @@ fn seed_order_starts_one_seed_of_every_curve_first() {
         ["lift/dgn/seed1", "lift/rlpd/seed1", "lift/dgn/seed2", "lift/rlpd/seed2"]
     );
     let e = spec(&format!("{text}order = \"random\"\n")).unwrap_err();
-    assert!(e.contains("`order`") && e.contains("s.toml"), "{e}");
+    assert!(
+        e.contains("order = \"random\"")
+            && e.contains("expected `method` or `seed`")
+            && e.contains("s.toml"),
+        "{e}"
+    );
 }
 
 /// Issue 26: a sweep checks every run's demos before it starts any: a run asking for more
