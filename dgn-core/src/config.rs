@@ -3,6 +3,8 @@
 //!
 //! In code, start from [`TrainConfig::default`] (DGN with the official values) or a method's
 //! constructor ([`TrainConfig::rlpd`], …) and change fields with the builder methods.
+//!
+//! Just over 600 lines with its tests, which check every preset against the official values.
 
 use serde::{Deserialize, Serialize};
 

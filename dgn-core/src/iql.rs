@@ -19,6 +19,9 @@
 //!
 //! The `rng` passed to `update` is drawn from in this order: `K₁` then `K₂`, each one
 //! [`choose_subset`] call. The updates themselves draw nothing else.
+//!
+//! Longer than 600 lines on purpose: its ~450 lines of tests replay the official update by hand
+//! and compare the fused and burn learners, beside the code they check.
 
 use std::path::Path;
 

@@ -14,6 +14,9 @@
 //!     ã = clamp_ST(μ(s) + clip(N(0, 0.1²), ±0.3))
 //!     L_π = −mean_B min_{j=1..5} Qⱼ(s, ã);  Adam step;  μ̄ ← (1−τ) μ̄ + τ μ
 //! ```
+//!
+//! Longer than 600 lines on purpose: its ~350 lines of tests compare the fused and burn learners
+//! update by update, and belong beside the two paths they check.
 
 use std::path::Path;
 

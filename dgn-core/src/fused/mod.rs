@@ -24,6 +24,9 @@
 //! the mean subtraction removes exactly: they are not added and their gradient is exactly 0.
 //! (burn's autodiff gives them a rounding-noise gradient that Adam then normalises into steps of
 //! size `lr`; neither changes any output.)
+//!
+//! Longer than 600 lines on purpose: the critic's forward, backward and their buffers are one
+//! unit that reads top to bottom; the actor, Adam and the kernels have their own files.
 
 pub mod actor;
 pub mod adam;
