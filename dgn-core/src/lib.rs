@@ -262,6 +262,28 @@ pub fn threads(n: usize) -> usize {
     }
 }
 
+/// Which of gemm's f32 micro-kernels this process multiplies with: `"x86_64-avx512"` (this
+/// build has the `x86-v4` feature and the CPU has AVX-512F), `"x86_64-avx2"`, `"aarch64-neon"`
+/// or `"baseline"`. They sum in different orders, so a run's bits depend on it (dgn-core's own
+/// kernels do not: `fused/kernels.rs`'s fixed lanes give the same bits on every ISA). Sweeps
+/// record it in each run's `provenance.jsonl`.
+pub fn gemm_kernels() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if cfg!(feature = "x86-v4") && std::arch::is_x86_feature_detected!("avx512f") {
+            return "x86_64-avx512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return "x86_64-avx2";
+        }
+    }
+    #[cfg(target_arch = "aarch64")]
+    return "aarch64-neon";
+    #[allow(unreachable_code)]
+    "baseline"
+}
+
 /// Keeps freed tensor buffers in the process heap instead of handing them back to the kernel.
 ///
 /// Nearly every learner tensor (a `[5, 256, 256]` activation is 1.3 MB) is above glibc's

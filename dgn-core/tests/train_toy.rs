@@ -1447,24 +1447,9 @@ fn err_text(step: u64, checkpointed: bool) -> String {
     TrainError::Stopped { step, checkpointed }.to_string()
 }
 
-/// The gemm kernels this process multiplies with. gemm's AVX-512 and AVX2 micro-kernels sum in
-/// different orders, so a run's bits depend on which one ran (dgn-core's own kernels do not:
-/// `fused/kernels.rs`'s fixed lanes give the same bits on every ISA).
+/// The gemm kernels this process multiplies with (see [`dgn_core::gemm_kernels`]).
 fn gemm_kernels() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if cfg!(feature = "x86-v4") && std::arch::is_x86_feature_detected!("avx512f") {
-            return "x86_64-avx512";
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            return "x86_64-avx2";
-        }
-    }
-    #[cfg(target_arch = "aarch64")]
-    return "aarch64-neon";
-    #[allow(unreachable_code)]
-    "baseline"
+    dgn_core::gemm_kernels()
 }
 
 /// What a finished toy run wrote that must not change: every log without its wall-clock column,

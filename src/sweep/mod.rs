@@ -313,7 +313,8 @@ pub fn run_task(sweep_dir: &Path, index: usize, threads: usize) -> Result<(), St
 
 /// Appends this attempt to the run's `provenance.jsonl`: the commit of the `dgn` that trains it
 /// (with `-dirty` for uncommitted changes at build time), the sweep that started it, the host,
-/// the threads and the time. A resumed run has one line per attempt.
+/// the threads, the CPU and the gemm kernels it multiplies with (a run's bits depend on them),
+/// and the time. A resumed run has one line per attempt.
 fn record_provenance(dir: &Path, sweep: &str, threads: usize) -> Result<(), String> {
     use std::io::Write as _;
     let line = serde_json::json!({
@@ -321,6 +322,8 @@ fn record_provenance(dir: &Path, sweep: &str, threads: usize) -> Result<(), Stri
         "sweep": sweep,
         "host": hostname(),
         "threads": threads,
+        "cpu": crate::bench_train::cpu_model(),
+        "gemm_kernels": dgn_core::gemm_kernels(),
         "started_unix_s": std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_secs())

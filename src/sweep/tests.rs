@@ -514,3 +514,23 @@ fn method_labels_are_templates_and_unknown_keys_are_errors() {
     let runs = expand(&spec(&text("DGN")).unwrap());
     assert_eq!(runs[0].label, "DGN cov_hidden=64");
 }
+
+/// Each attempt's provenance line names the commit, the CPU and the gemm kernels that trained
+/// it, so a run that does not reproduce elsewhere shows why.
+#[test]
+fn provenance_records_the_commit_the_cpu_and_the_gemm_kernels() {
+    let dir = std::env::temp_dir().join(format!("dgn-provenance-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    super::record_provenance(&dir, "t", 2).unwrap();
+    super::record_provenance(&dir, "t", 1).unwrap();
+    let text = fs::read_to_string(dir.join("provenance.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> =
+        text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2, "one line per attempt");
+    assert_eq!(lines[0]["gemm_kernels"], dgn_core::gemm_kernels());
+    assert_eq!(lines[0]["commit"], crate::BUILD_COMMIT);
+    assert!(lines[0]["cpu"].as_str().is_some_and(|c| !c.is_empty()), "{text}");
+    assert_eq!((lines[0]["threads"].as_u64(), lines[1]["threads"].as_u64()), (Some(2), Some(1)));
+    fs::remove_dir_all(&dir).unwrap();
+}
