@@ -141,7 +141,6 @@ macro_rules! named_enum {
     };
 }
 
-mod agent;
 mod bc;
 mod checkpoint;
 mod config;
@@ -171,6 +170,7 @@ mod tensors;
 mod timing;
 mod train;
 mod trajectory;
+mod updates;
 
 pub use bc::{BcConfig, BcSelect};
 pub use config::{Algo, DemoConfig, DemoCut, TrainConfig};
@@ -194,7 +194,6 @@ pub use trajectory::Trajectory;
 /// What a run reports: the rows an [`Observer`] receives, which are also the rows of the run
 /// directory's CSVs, and the tags under which they go to TensorBoard.
 pub mod report {
-    pub use crate::agent::{AgentStats, UpdateDiag};
     pub use crate::checkpoint::EnvFailures;
     pub use crate::dgn::RefitStats;
     pub use crate::exploration::NoiseUsed;
@@ -203,6 +202,7 @@ pub mod report {
     pub use crate::train::{
         EpisodeRow, Summary, EVAL_CSV_HEADER, TB_EVAL_COLUMNS, TB_TRAIN_COLUMNS, TRAIN_CSV_HEADER,
     };
+    pub use crate::updates::{AgentStats, UpdateDiag};
 }
 
 /// The building blocks under [`train`], for benchmarks, profiling, the `dgn` binary and tests:

@@ -12,7 +12,6 @@ use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 
 use super::{td3_base, Method};
-use crate::agent::{AgentStats, Batches};
 use crate::config::TrainConfig;
 use crate::dgn::{DataGuidedNoise, RefitStats, ShutOff};
 use crate::exploration::{isotropic, perturb, NoiseUsed};
@@ -22,6 +21,7 @@ use crate::rng::{stream_rng, stream_seed, with_burn_rng, Stream};
 use crate::rollout::EvalPolicy;
 use crate::td3::Td3Agent;
 use crate::trajectory::Trajectory;
+use crate::updates::{AgentStats, Batches};
 
 /// DGN's counters in a checkpoint, beside its covariance net (`cov.bpk`, `cov_optim.bpk`).
 const STATE_FILE: &str = "dgn.json";

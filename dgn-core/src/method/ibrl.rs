@@ -9,7 +9,6 @@ use burn::tensor::Device;
 use rand::rngs::StdRng;
 
 use super::{td3_base, Method};
-use crate::agent::{AgentStats, Batches};
 use crate::config::TrainConfig;
 use crate::error::TrainError;
 use crate::exploration::{isotropic, perturb, NoiseUsed};
@@ -19,6 +18,7 @@ use crate::nets::{Actor, NetsConfig};
 use crate::replay::EpisodeReplay;
 use crate::rollout::{EvalPolicy, WarmupPolicy};
 use crate::td3::{Bootstrap, Td3Agent};
+use crate::updates::{AgentStats, Batches};
 
 pub(super) struct IbrlMethod {
     agent: Td3Agent,

@@ -8,7 +8,6 @@ use burn::tensor::Device;
 use rand::rngs::StdRng;
 
 use super::{Method, Pretraining};
-use crate::agent::{AgentStats, Batches, UpdateDiag};
 use crate::config::TrainConfig;
 use crate::diagnostics::iql_values;
 use crate::error::TrainError;
@@ -19,6 +18,7 @@ use crate::replay::EpisodeReplay;
 use crate::rng::{stream_rng, Stream};
 use crate::rollout::{EvalPolicy, WarmupPolicy};
 use crate::td3::UpdateStats;
+use crate::updates::{AgentStats, Batches, UpdateDiag};
 
 pub(super) struct IqlMethod {
     agent: IqlAgent,

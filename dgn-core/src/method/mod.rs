@@ -18,7 +18,6 @@ use std::path::Path;
 use burn::tensor::Device;
 use rand::rngs::StdRng;
 
-use crate::agent::{AgentStats, Batches};
 use crate::config::{Algo, TrainConfig};
 use crate::dgn::RefitStats;
 use crate::error::TrainError;
@@ -27,6 +26,7 @@ use crate::nets::{Actor, NetsConfig};
 use crate::replay::EpisodeReplay;
 use crate::rollout::{EvalPolicy, WarmupPolicy};
 use crate::trajectory::Trajectory;
+use crate::updates::{AgentStats, Batches};
 
 mod dgn;
 mod ibrl;

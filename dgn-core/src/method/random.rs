@@ -10,7 +10,6 @@ use rand::rngs::StdRng;
 use rand::RngExt;
 
 use super::{td3_base, Method};
-use crate::agent::{AgentStats, Batches};
 use crate::config::TrainConfig;
 use crate::exploration::NoiseUsed;
 use crate::nets::{Actor, NetsConfig};
@@ -18,6 +17,7 @@ use crate::replay::EpisodeReplay;
 use crate::rollout::EvalPolicy;
 use crate::td3::{Td3Agent, ACTION_LIMIT};
 use crate::trajectory::Trajectory;
+use crate::updates::{AgentStats, Batches};
 
 struct RandomTd3 {
     agent: Td3Agent,

@@ -10,7 +10,6 @@ use burn::tensor::Device;
 use rand::rngs::StdRng;
 
 use super::{td3_base, Method, Pretraining, NETS_FILE};
-use crate::agent::{AgentStats, Batches, UpdateDiag};
 use crate::config::TrainConfig;
 use crate::diagnostics::rft_update_stats;
 use crate::error::TrainError;
@@ -21,6 +20,7 @@ use crate::rft::{Rft, RftReference};
 use crate::rng::{stream_rng, Stream};
 use crate::rollout::{EvalPolicy, WarmupPolicy};
 use crate::td3::{Td3Agent, Td3Nets};
+use crate::updates::{AgentStats, Batches, UpdateDiag};
 
 pub(super) struct RftMethod {
     rft: Rft,

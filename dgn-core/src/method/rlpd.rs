@@ -7,13 +7,13 @@ use burn::tensor::Device;
 use rand::rngs::StdRng;
 
 use super::{td3_base, Method};
-use crate::agent::{AgentStats, Batches};
 use crate::config::TrainConfig;
 use crate::exploration::NoiseUsed;
 use crate::nets::NetsConfig;
 use crate::replay::EpisodeReplay;
 use crate::rollout::EvalPolicy;
 use crate::td3::Td3Agent;
+use crate::updates::{AgentStats, Batches};
 
 pub(super) struct RlpdMethod {
     agent: Td3Agent,

@@ -9,12 +9,12 @@ use burn::tensor::Device;
 use rand::rngs::StdRng;
 
 use super::NETS_FILE;
-use crate::agent::{AgentStats, Batches};
 use crate::exploration::{isotropic, perturb};
 use crate::nets::NetsConfig;
 use crate::replay::EpisodeReplay;
 use crate::rollout::EvalPolicy;
 use crate::td3::{Td3Agent, Td3Nets};
+use crate::updates::{AgentStats, Batches};
 
 /// The action dimension of the agent's actor.
 pub(super) fn action_dim(agent: &Td3Agent) -> usize {

@@ -5,11 +5,11 @@ use std::fs::{self, File, OpenOptions};
 use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::agent::AgentStats;
 use crate::checkpoint::EnvFailures;
 use crate::dgn::RefitStats;
 use crate::exploration::NoiseUsed;
 use crate::tensorboard::EventWriter;
+use crate::updates::AgentStats;
 
 use crate::error::{io_err, TrainError};
 use crate::rollout::EvalRow;

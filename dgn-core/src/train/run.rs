@@ -11,7 +11,6 @@ use super::log::{eval_csv, CsvLog, EpisodeRow, Tb, TbColumns, EVAL_CSV_HEADER, T
 use super::observer::{stop_if_asked, Observer};
 use super::pretrain::PretrainRun;
 use super::{save_policy, Summary};
-use crate::agent::{AgentStats, Batches, UpdateDiag};
 use crate::checkpoint::{self, Counters, EnvFailures};
 use crate::config::{DemoCut, TrainConfig};
 use crate::dgn::ShutOff;
@@ -30,6 +29,7 @@ use crate::rollout::{
 use crate::td3::UpdateStats;
 use crate::timing::Timings;
 use crate::trajectory::Trajectory;
+use crate::updates::{AgentStats, Batches, UpdateDiag};
 
 impl EnvFailures {
     /// Counts a failure; `Err` once `bound` come in a row.
