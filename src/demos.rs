@@ -8,21 +8,13 @@ use envs::record::{record_episode, RecordConfig};
 use envs::robomimic::{write_set, Demo, DemoSet};
 use envs::{EnvConfig, PhysicsOrder, RobosuiteEnv, TaskKind};
 
-/// Which kind of dataset: robomimic's proficient-human (`ph`) or multi-human (`mh`) flavour.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum DatasetStyle {
-    Ph,
-    /// Three operators (better, okay, worse), interleaved, with `mask/<operator>` lists.
-    Mh,
-}
-
-impl DatasetStyle {
-    pub fn parse(s: &str) -> Result<DatasetStyle, String> {
-        match s {
-            "ph" => Ok(DatasetStyle::Ph),
-            "mh" => Ok(DatasetStyle::Mh),
-            _ => Err(format!("unknown style {s:?}; expected ph or mh")),
-        }
+dgn_core::named_enum! {
+    "style";
+    /// Which kind of dataset: robomimic's proficient-human (`ph`) or multi-human (`mh`) flavour.
+    pub enum DatasetStyle {
+        Ph = "ph",
+        /// Three operators (better, okay, worse), interleaved, with `mask/<operator>` lists.
+        Mh = "mh",
     }
 }
 
@@ -88,7 +80,7 @@ pub fn generate(spec: &DemoSpec, out: &Path, progress: bool) -> Result<Generatio
             .expect("valid template")
             .progress_chars("=> "),
         );
-        b.set_message(format!("{task} {}", if style == DatasetStyle::Ph { "ph" } else { "mh" }));
+        b.set_message(format!("{task} {}", style.name()));
         b
     });
     let mut demos: Vec<Demo> = Vec::new();

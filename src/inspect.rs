@@ -161,8 +161,9 @@ pub fn render(s: &Summary) -> String {
 }
 
 /// What `dgn inspect --for` requires of the file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Purpose {
+    #[value(name = "train", alias = "training")]
     Training,
     Replay,
     /// Both (the default): any problem fails.
@@ -170,15 +171,6 @@ pub enum Purpose {
 }
 
 impl Purpose {
-    pub fn parse(s: &str) -> Result<Purpose, String> {
-        match s {
-            "train" | "training" => Ok(Purpose::Training),
-            "replay" => Ok(Purpose::Replay),
-            "any" => Ok(Purpose::Any),
-            _ => Err(format!("unknown purpose {s:?}; expected train, replay or any")),
-        }
-    }
-
     /// Whether a file with this summary is fit for the purpose (the exit status of inspect).
     pub fn fits(self, s: &Summary) -> bool {
         match self {

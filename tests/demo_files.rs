@@ -248,6 +248,11 @@ fn malformed_inputs_fail_clearly_in_every_command() {
     assert_eq!(code, 0);
     let (code, _, _) = dgn(&["inspect", no_xml.to_str().unwrap(), "--for", "replay"]);
     assert_eq!(code, 1);
+    let (code, _, _) = dgn(&["inspect", no_xml.to_str().unwrap(), "--for", "training"]);
+    assert_eq!(code, 0, "`training` is `train`");
+    let (code, _, err) = dgn(&["inspect", no_xml.to_str().unwrap(), "--for", "trian"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("'trian'") && err.contains("train, replay, any"), "{err}");
 }
 
 /// Inputs that are not demo files at all, and configs missing required keys.

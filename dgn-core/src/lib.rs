@@ -99,6 +99,9 @@
 /// A fieldless enum (`named_enum! { "what it is"; enum … }`) with one lowercase name per variant: serde (de)serialises it by that name,
 /// `name()` returns it and `parse()` reads it back with an error listing every name, from one
 /// list instead of hand-written pairs.
+/// `dgn-rs` uses it too, so it is exported; it is not part of the documented API.
+#[doc(hidden)]
+#[macro_export]
 macro_rules! named_enum {
     ($what:literal; $(#[$m:meta])* $vis:vis enum $ty:ident {
         $($(#[$vm:meta])* $var:ident = $name:literal,)+

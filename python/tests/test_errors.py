@@ -109,7 +109,7 @@ def test_missing_files_and_bad_configs(tmp_path):
         dgn_rs.train({"steps": None}, tmp_path / "run")
     with pytest.raises(ValueError, match="out"):
         dgn_rs.train({})
-    with pytest.raises(ValueError, match="expected ph or mh"):
+    with pytest.raises(ValueError, match="expected one of: ph, mh"):
         dgn_rs.demos.generate("Lift", 1, style="xx", path=tmp_path / "d.hdf5")
     with pytest.raises(ValueError, match="n: expected"):
         dgn_rs.demos.generate("Lift", -1, path=tmp_path / "d.hdf5")

@@ -68,7 +68,7 @@ enum Command {
     Inspect {
         file: PathBuf,
         /// What the file must be fit for: train, replay or any (both).
-        #[arg(long = "for", default_value = "any", value_parser = dgn_rs::inspect::Purpose::parse)]
+        #[arg(long = "for", value_enum, default_value = "any")]
         purpose: dgn_rs::inspect::Purpose,
         /// Print one JSON object (summary, problems, usable_for_*) instead of text.
         #[arg(long)]
