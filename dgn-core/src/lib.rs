@@ -190,7 +190,7 @@ pub use replay::ReplayConfig;
 pub use rft::{RftConfig, RftReference};
 pub use rollout::EnvFactory;
 pub use td3::Td3Config;
-pub use timing::Timings;
+pub use timing::{Timings, TimingsFile};
 pub use train::{train, Observer, Silent, Trained};
 pub use trajectory::Trajectory;
 

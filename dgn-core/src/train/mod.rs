@@ -36,7 +36,6 @@ mod run;
 
 use std::fs::{self};
 use std::path::Path;
-use std::time::Instant;
 
 use crate::config::{Algo, TrainConfig};
 use crate::timing::Timings;
@@ -147,7 +146,7 @@ pub(crate) fn train_method<F: EnvFactory>(
         run.warm_up(observer)?; // 3.
     }
     // 4.
-    let (loop_start, first_step) = (Instant::now(), run.c.step);
+    run.start_loop();
     loop {
         run.evaluate_if_due(observer)?;
         if run.c.step >= cfg.steps {
@@ -170,8 +169,7 @@ pub(crate) fn train_method<F: EnvFactory>(
             }
         }
     }
-    run.timings.wall = loop_start.elapsed();
-    run.timings.steps = run.c.step - first_step;
+    run.record_timings(true)?;
     let policy = run.policy();
     save_policy(&policy, cfg, out)?;
     fs::write(out.join("DONE"), "").map_err(io_err(out))?;

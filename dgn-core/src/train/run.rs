@@ -27,7 +27,7 @@ use crate::rollout::{
     WarmupPolicy,
 };
 use crate::td3::UpdateStats;
-use crate::timing::Timings;
+use crate::timing::{Timings, TimingsFile};
 use crate::trajectory::Trajectory;
 use crate::updates::{AgentStats, Batches, UpdateDiag};
 
@@ -99,6 +99,8 @@ pub(super) struct Run<'a, F: EnvFactory> {
     pub(super) wall_before: f64,
     pub(super) last_ckpt: u64,
     pub(super) timings: Timings,
+    /// When the RL loop started, at which step, and where its timings go (step 4 on).
+    pub(super) timed_loop: Option<(Instant, u64, TimingsFile)>,
 }
 
 impl<'a, F: EnvFactory> Run<'a, F> {
@@ -211,6 +213,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             wall_before: c.wall_s,
             last_ckpt: c.step,
             timings: Timings::default(),
+            timed_loop: None,
             c,
         })
     }
@@ -472,7 +475,22 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         observer.checkpoint(self.c.step, &dir);
         self.last_ckpt = self.c.step;
         self.timings.checkpoint += t0.elapsed();
-        Ok(())
+        self.record_timings(false)
+    }
+
+    /// Starts the RL loop's clock (step 4).
+    pub(super) fn start_loop(&mut self) {
+        let file = TimingsFile::open(self.out, self.c.step);
+        self.timed_loop = Some((Instant::now(), self.c.step, file));
+    }
+
+    /// Brings the loop's wall time and step count up to now and rewrites this attempt's line
+    /// of `timings.jsonl`.
+    pub(super) fn record_timings(&mut self, finished: bool) -> Result<(), TrainError> {
+        let Some((start, first_step, file)) = &self.timed_loop else { return Ok(()) };
+        self.timings.wall = start.elapsed();
+        self.timings.steps = self.c.step - first_step;
+        file.write(&self.timings, finished).map_err(io_err(self.out))
     }
 
     /// Stops at this episode's end, asked to: a checkpoint here (unless one was just written)
