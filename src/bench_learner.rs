@@ -28,6 +28,10 @@ pub struct LearnerBench {
     pub preset: String,
     /// `fused` or `burn` (`td3.learner`).
     pub learner: String,
+    /// gemm's micro-kernels ([`dgn_core::gemm_kernels`]) and the level of dgn-core's own
+    /// kernels ([`dgn_core::simd_kernels`], `DGN_SIMD`).
+    pub gemm_kernels: String,
+    pub simd: String,
     pub threads: usize,
     pub batch: usize,
     pub critic_params: usize,
@@ -160,6 +164,8 @@ pub fn bench_learner(spec: BenchSpec) -> Result<LearnerBench, String> {
         gpu: gpu.map(|g| g.name),
         preset: format!("{preset:?}").to_lowercase(),
         learner: format!("{learner:?}").to_lowercase(),
+        gemm_kernels: dgn_core::gemm_kernels().into(),
+        simd: dgn_core::simd_kernels().into(),
         critic_update_gflop: gflop,
         critic_gflop_per_s: gflop / critic_s,
         threads,

@@ -287,6 +287,16 @@ pub fn gemm_kernels() -> &'static str {
     "baseline"
 }
 
+/// The level dgn-core's own kernels run at (`"avx512"`, `"avx2"` or `"baseline"`): the CPU's
+/// best, or narrower where `DGN_SIMD` asks for it. Every level gives the same bits.
+pub fn simd_kernels() -> &'static str {
+    fused::kernels::simd_level().name()
+}
+
+#[doc(hidden)]
+pub use fused::kernels::force_simd;
+pub use fused::kernels::SimdLevel;
+
 /// Keeps freed tensor buffers in the process heap instead of handing them back to the kernel.
 ///
 /// Nearly every learner tensor (a `[5, 256, 256]` activation is 1.3 MB) is above glibc's

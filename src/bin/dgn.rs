@@ -687,6 +687,12 @@ fn main() -> ExitCode {
     // SAFETY: restoring a signal's default disposition at start-up, before any thread exists.
     unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
     let cli = Cli::parse();
+    // Refused here, not warned about inside the kernels: a typo must not quietly bench the
+    // CPU's default path.
+    if let Err(e) = dgn_core::SimdLevel::from_env() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match cli.command {
         Command::Model { file, steps } => model_info(&file, steps),
         Command::Replay { file, task, physics, json } => replay(&file, task, physics, json),
@@ -810,8 +816,8 @@ fn bench_learner(
         return Ok(());
     }
     println!(
-        "{} preset, {} learner on {} ({} threads, batch {}): critic {:.1} updates/s ({} params, {:.1} GFLOP/s), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
-        b.preset, b.learner, b.gpu.as_deref().unwrap_or(b.device.as_str()), b.threads, b.batch, b.critic_updates_per_s, b.critic_params,
+        "{} preset, {} learner on {} ({} threads, batch {}, gemm {}, simd {}): critic {:.1} updates/s ({} params, {:.1} GFLOP/s), actor {:.1} updates/s ({} params), rl_train (5 critic + 1 actor) {:.1} ms, DGN refit {:.0} ms over {} pairs, batch-1 act {:.0} µs",
+        b.preset, b.learner, b.gpu.as_deref().unwrap_or(b.device.as_str()), b.threads, b.batch, b.gemm_kernels, b.simd, b.critic_updates_per_s, b.critic_params,
         b.critic_gflop_per_s, b.actor_updates_per_s, b.actor_params, b.rl_train_ms, b.refit_ms,
         b.refit_pairs, b.act_us
     );

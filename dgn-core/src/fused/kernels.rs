@@ -60,10 +60,97 @@ pub unsafe fn matmul(
     );
 }
 
-/// Defines `fn $name` three times over: AVX-512 and AVX2 builds of the body, taken when the
-/// CPU has them, and the baseline build. The bodies use no FMA (Rust never contracts
-/// `a * b + c`) and reduce in [`LANES`] fixed lanes, so all three give the same bits; the
-/// feature only widens the vectors.
+/// Which build of dgn-core's own kernels (the row kernels here, Adam and Polyak) runs. They give
+/// the same bits at every level (see [`simd_fn!`]); the level only widens the vectors. The CPU's
+/// best is the default; `DGN_SIMD=avx2` or `DGN_SIMD=baseline` forces a narrower one (an AVX2-only
+/// machine's path, measured on an AVX-512 one), and a wider one than the CPU has is capped.
+/// gemm's micro-kernels are chosen by the build instead: without dgn-core's `x86-v4` feature
+/// they are AVX2 ([`crate::gemm_kernels`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SimdLevel {
+    /// The crate's target baseline (SSE2 on x86-64).
+    Baseline,
+    /// AVX2.
+    Avx2,
+    /// AVX-512F.
+    Avx512,
+}
+
+impl SimdLevel {
+    /// Every level, narrowest first.
+    pub const ALL: [SimdLevel; 3] = [Self::Baseline, Self::Avx2, Self::Avx512];
+
+    /// `DGN_SIMD`'s spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Baseline => "baseline",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
+        }
+    }
+
+    /// The widest level this CPU runs.
+    pub fn detected() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Self::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Self::Avx2;
+            }
+        }
+        Self::Baseline
+    }
+
+    /// `DGN_SIMD`'s level, if it is set; an unknown value is an error naming the valid ones.
+    pub fn from_env() -> Result<Option<Self>, String> {
+        match std::env::var("DGN_SIMD") {
+            Err(std::env::VarError::NotPresent) => Ok(None),
+            Err(e) => Err(format!("DGN_SIMD: {e}")),
+            Ok(v) => {
+                Self::ALL.into_iter().find(|l| l.name() == v.trim()).map(Some).ok_or_else(|| {
+                    format!("DGN_SIMD = {v:?}: expected one of baseline, avx2, avx512 (or unset)")
+                })
+            }
+        }
+    }
+}
+
+/// `0` = not forced, else `1 +` the level.
+static FORCED: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+static FROM_ENV: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+
+/// The level dgn-core's kernels run at now: [`force_simd`]'s, else `DGN_SIMD`'s (an unknown
+/// value warns once and is ignored; the `dgn` binary refuses it at start-up), else the CPU's
+/// best, never wider than the CPU's.
+pub fn simd_level() -> SimdLevel {
+    let forced = FORCED.load(std::sync::atomic::Ordering::Relaxed);
+    let wanted = match forced {
+        0 => *FROM_ENV.get_or_init(|| {
+            SimdLevel::from_env()
+                .unwrap_or_else(|e| {
+                    eprintln!("warning: {e}; using the CPU's best");
+                    None
+                })
+                .unwrap_or(SimdLevel::Avx512)
+        }),
+        n => SimdLevel::ALL[(n - 1) as usize],
+    };
+    wanted.min(SimdLevel::detected())
+}
+
+/// Forces a level for the whole process (`None`: back to the default). For tests and
+/// benchmarks; since every level gives the same bits, other threads' results do not change.
+pub fn force_simd(level: Option<SimdLevel>) {
+    let v = level.map_or(0, |l| 1 + SimdLevel::ALL.iter().position(|&x| x == l).unwrap() as u8);
+    FORCED.store(v, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Defines `fn $name` three times over: AVX-512 and AVX2 builds of the body, taken when
+/// [`simd_level`] allows them and the CPU has them, and the baseline build. The bodies use no
+/// FMA (Rust never contracts `a * b + c`) and reduce in [`LANES`] fixed lanes, so all three give
+/// the same bits; the feature only widens the vectors.
 macro_rules! simd_fn {
     ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$m])*
@@ -74,17 +161,19 @@ macro_rules! simd_fn {
             fn body($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             {
+                use $crate::fused::kernels::SimdLevel;
                 #[target_feature(enable = "avx512f")]
                 #[allow(clippy::too_many_arguments)]
                 unsafe fn avx512($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
                 #[target_feature(enable = "avx2")]
                 #[allow(clippy::too_many_arguments)]
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? { body($($arg),*) }
-                if std::arch::is_x86_feature_detected!("avx512f") {
+                let level = $crate::fused::kernels::simd_level();
+                if level >= SimdLevel::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
                     // SAFETY: the CPU has AVX-512F.
                     return unsafe { avx512($($arg),*) };
                 }
-                if std::arch::is_x86_feature_detected!("avx2") {
+                if level >= SimdLevel::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU has AVX2.
                     return unsafe { avx2($($arg),*) };
                 }

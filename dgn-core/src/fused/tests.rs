@@ -207,3 +207,60 @@ fn adam_state_round_trip_and_bad_files() {
     assert!(err.contains("missing.bin"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Every SIMD level of dgn-core's own kernels gives the same bits (issue 24's forced AVX2 path):
+/// three critic updates with and without LayerNorm (hidden 40 leaves a tail of every lane
+/// block), the input gradient, and three actor steps, at each level this CPU runs, against the
+/// baseline build. One test forces the level for the whole process, so the levels are taken in
+/// turn here and nowhere else; other tests in this binary see the same bits either way.
+#[test]
+fn every_simd_level_gives_the_same_bits() {
+    use super::actor::FusedActor;
+    use super::kernels::{force_simd, SimdLevel};
+    use crate::nets::ActorConfig;
+    let levels: Vec<SimdLevel> =
+        SimdLevel::ALL.into_iter().filter(|&l| l <= SimdLevel::detected()).collect();
+    let ad = Device::flex().autodiff();
+    ad.seed(5);
+    let actor = ActorConfig::new(9, 4).with_hidden(40).init(&ad);
+    let (obs, _) = inputs(150, 9, 3);
+    let (d_mu, _) = inputs(150, 4, 4);
+    let run = |level: SimdLevel| {
+        force_simd(Some(level));
+        assert_eq!(super::kernels::simd_level(), level);
+        let mut out = Vec::new();
+        for ln in [true, false] {
+            let c = critic(3, 13, 40, 2, ln);
+            let (x, y) = inputs(150, 13, 9);
+            let mut f = FusedCritic::from_modules(&c, &c, AdamHyper::with_epsilon(1e-8)).unwrap();
+            let losses: Vec<f64> = (0..3).map(|_| f.update(&x, &y, 1e-3, 0.01).loss).collect();
+            let (_, da) = f.min_q_loss_and_input_grad(&x, 150, 10);
+            out.push((losses, f.p.online.clone(), f.p.target.clone(), da));
+        }
+        let mut a =
+            FusedActor::from_modules(&actor, &actor, AdamHyper::with_epsilon(1e-8)).unwrap();
+        for _ in 0..3 {
+            a.forward(Params::Online, &obs, 150);
+            a.step(&obs, &d_mu, 1e-3, 0.01);
+        }
+        let mu = a.forward(Params::Target, &obs, 150);
+        force_simd(None);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let critics: Vec<_> = out
+            .iter()
+            .map(|(l, on, tg, da)| {
+                (l.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), bits(on), bits(tg), bits(da))
+            })
+            .collect();
+        (critics, bits(&mu))
+    };
+    let baseline = run(SimdLevel::Baseline);
+    for &level in &levels[1..] {
+        assert!(run(level) == baseline, "{} differs from the baseline build", level.name());
+    }
+    eprintln!("compared {:?} against the baseline", &levels[1..]);
+    // A level wider than the CPU's is capped, never run.
+    force_simd(Some(SimdLevel::Avx512));
+    assert_eq!(super::kernels::simd_level(), SimdLevel::detected());
+    force_simd(None);
+}
