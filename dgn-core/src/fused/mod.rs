@@ -394,7 +394,10 @@ impl FusedCritic {
         &self.ws.q[..all.len() * b]
     }
 
-    /// Forward of `members` into the workspace (slot `i` holds member `members[i]`).
+    /// Forward of `members` into the workspace (slot `i` holds member `members[i]`). Each task
+    /// takes its (slot, 128-row) block through every layer before the next block, so the
+    /// block's activations are still in cache for the layer above (a row's output depends on
+    /// that row alone, so the order changes no bit).
     fn forward(&mut self, which: Params, members: &[usize], x: &[f32], b: usize) {
         let s = self.shape;
         assert_eq!(x.len(), b * s.d_in, "critic input is [batch, d_in]");
@@ -406,29 +409,28 @@ impl FusedCritic {
         let h = s.hidden;
         let tasks = row_tasks(members.len(), b);
         let q = SharedMut(ws.q.as_mut_ptr());
-        for l in 0..s.layers {
-            let d_in = s.d_in_of(l);
-            let (before, rest) = ws.act.split_at_mut(l);
-            let prev: Option<&[f32]> = before.last().map(|v| v.as_slice());
-            let act = SharedMut(rest[0].as_mut_ptr());
-            let xhat = SharedMut(ws.xhat[l].as_mut_ptr());
-            let rstd = SharedMut(ws.rstd[l].as_mut_ptr());
-            let last = l + 1 == s.layers;
-            tasks.par_iter().for_each(|&(slot, r0, r1)| {
-                let k = members[slot];
-                let rows = r1 - r0;
-                let off = (slot * b + r0) * h;
-                let (inp, in_rs) = match prev {
-                    None => (x[r0 * d_in..].as_ptr(), d_in),
-                    Some(a) => (a[off..].as_ptr(), h),
-                };
-                let w = theta[lay.w[l] + k * d_in * h..].as_ptr();
-                // SAFETY: rows r0..r1 of slot `slot` belong to this task alone.
+        let act: Vec<SharedMut> = ws.act.iter_mut().map(|v| SharedMut(v.as_mut_ptr())).collect();
+        let xhat: Vec<SharedMut> = ws.xhat.iter_mut().map(|v| SharedMut(v.as_mut_ptr())).collect();
+        let rstd: Vec<SharedMut> = ws.rstd.iter_mut().map(|v| SharedMut(v.as_mut_ptr())).collect();
+        tasks.par_iter().for_each(|&(slot, r0, r1)| {
+            let k = members[slot];
+            let rows = r1 - r0;
+            let off = (slot * b + r0) * h;
+            for l in 0..s.layers {
+                let d_in = s.d_in_of(l);
+                let last = l + 1 == s.layers;
+                // SAFETY: rows r0..r1 of slot `slot`, in every layer, belong to this task alone;
+                // layer l − 1's rows were written by this task just before.
                 unsafe {
-                    let z = xhat.slice(off, rows * h);
+                    let (inp, in_rs) = match l {
+                        0 => (x[r0 * d_in..].as_ptr(), d_in),
+                        _ => (act[l - 1].ptr().add(off).cast_const(), h),
+                    };
+                    let w = theta[lay.w[l] + k * d_in * h..].as_ptr();
+                    let z = xhat[l].slice(off, rows * h);
                     matmul(rows, h, d_in, z.as_mut_ptr(), h, false, inp, in_rs, 1, w, h, 1);
-                    let a = act.slice(off, rows * h);
-                    let rs = rstd.slice(slot * b + r0, rows);
+                    let a = act[l].slice(off, rows * h);
+                    let rs = rstd[l].slice(slot * b + r0, rows);
                     let qs = q.slice(slot * b + r0, rows);
                     for r in 0..rows {
                         let (zr, ar) = (&mut z[r * h..(r + 1) * h], &mut a[r * h..(r + 1) * h]);
@@ -445,8 +447,8 @@ impl FusedCritic {
                         }
                     }
                 }
-            });
-        }
+            }
+        });
     }
 
     /// Backward of the last all-member forward of the online parameters, from `∂L/∂Q` (`dq`,
