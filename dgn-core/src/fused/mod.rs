@@ -488,12 +488,13 @@ impl FusedCritic {
             }
         };
 
-        // The head and the top layer's rows.
         let top = nl - 1;
         // ∂z buffers are only touched through these pointers until the backward ends.
         let dzp: Vec<SharedMut> = ws.dz.iter_mut().map(|v| SharedMut(v.as_mut_ptr())).collect();
         let dz_len = m * b * h;
-        let dz_top = dzp[top];
+        // 1. Per (member, row block), depth first: the head and the top layer's rows, then
+        //    ∂a_{l−1} = ∂z_l W_lᵀ and layer l−1's rows, down to the first layer. A block's ∂z
+        //    depends on its own rows alone, so it stays in cache from one layer to the next.
         tasks.par_iter().enumerate().for_each(|(t, &(k, r0, r1))| {
             let wh = &theta[lay.w_head + k * h..lay.w_head + (k + 1) * h];
             for r in r0..r1 {
@@ -501,7 +502,7 @@ impl FusedCritic {
                 let g = dq[k * b + r];
                 // SAFETY: this task's rows and partial-sum row.
                 unsafe {
-                    let d = dz_top.slice(off, h);
+                    let d = dzp[top].slice(off, h);
                     scale_into(d, g, wh);
                     if weights {
                         let ph = part_head.slice(t * h, h);
@@ -511,77 +512,49 @@ impl FusedCritic {
                     row_backward(top, t, d, off, k * b + r);
                 }
             }
+            let rows = r1 - r0;
+            let off = (k * b + r0) * h;
+            for l in (1..nl).rev() {
+                let w = theta[lay.w[l] + k * h * h..].as_ptr();
+                // SAFETY: rows r0..r1 of member k, in every layer, belong to this task alone.
+                unsafe {
+                    let above = dzp[l].ptr().add(off).cast_const();
+                    let d = dzp[l - 1].slice(off, rows * h);
+                    matmul(rows, h, h, d.as_mut_ptr(), h, false, above, h, 1, w, 1, h);
+                    for r in 0..rows {
+                        let d = &mut d[r * h..(r + 1) * h];
+                        row_backward(l - 1, t, d, off + r * h, k * b + r0 + r);
+                    }
+                }
+            }
         });
 
+        // 2. Every weight gradient ∂W_l = a_{l−1}ᵀ ∂z_l, by (layer, member, column block).
         let grad = want.grad.map(|g| SharedMut(g.as_mut_ptr()));
-        for l in (0..nl).rev() {
-            let d_in = s.d_in_of(l);
-            // SAFETY: layer l's ∂z is complete and only read below.
-            let dz: &[f32] = unsafe { dzp[l].slice(0, dz_len) };
-            let input = |k: usize| -> (&[f32], usize) {
-                if l == 0 {
-                    (x, d_in)
-                } else {
-                    (&ws.act[l - 1][k * b * h..(k + 1) * b * h], h)
+        if let Some(grad) = grad {
+            // SAFETY: every ∂z is complete and only read from here on.
+            let dz: Vec<&[f32]> =
+                dzp.iter().map(|p| unsafe { p.slice(0, dz_len) } as &[f32]).collect();
+            let blocks: Vec<(usize, usize, usize)> = (0..nl)
+                .flat_map(|l| {
+                    (0..m).flat_map(move |k| (0..h).step_by(COLS).map(move |c| (l, k, c)))
+                })
+                .collect();
+            blocks.par_iter().for_each(|&(l, k, c0)| {
+                let d_in = s.d_in_of(l);
+                let n = COLS.min(h - c0);
+                let (inp, in_rs) = match l {
+                    0 => (x, d_in),
+                    _ => (&ws.act[l - 1][k * b * h..(k + 1) * b * h], h),
+                };
+                let dst = lay.w[l] + k * d_in * h + c0;
+                // SAFETY: columns c0..c0+n of member k's ∂W_l belong to this task alone.
+                unsafe {
+                    let dst = grad.ptr().add(dst);
+                    let rhs = dz[l][k * b * h + c0..].as_ptr();
+                    matmul(d_in, n, b, dst, h, false, inp.as_ptr(), 1, in_rs, rhs, h, 1);
                 }
-            };
-            // ∂W_l = a_{l−1}ᵀ ∂z_l, by (member, column block).
-            let weight_grads = || {
-                let Some(grad) = grad else { return };
-                let blocks: Vec<(usize, usize)> =
-                    (0..m).flat_map(|k| (0..h).step_by(COLS).map(move |c| (k, c))).collect();
-                blocks.par_iter().for_each(|&(k, c0)| {
-                    let n = COLS.min(h - c0);
-                    let (inp, in_rs) = input(k);
-                    let dst = lay.w[l] + k * d_in * h + c0;
-                    // SAFETY: columns c0..c0+n of member k's ∂W belong to this task alone.
-                    unsafe {
-                        let dst = grad.ptr().add(dst);
-                        let rhs = dz[k * b * h + c0..].as_ptr();
-                        matmul(d_in, n, b, dst, h, false, inp.as_ptr(), 1, in_rs, rhs, h, 1);
-                    }
-                });
-            };
-            // ∂a_{l−1} = ∂z_l W_lᵀ, then layer l−1's rows, by (member, row block).
-            let input_grads = || {
-                if l == 0 {
-                    return;
-                }
-                let dz_below = dzp[l - 1];
-                tasks.par_iter().enumerate().for_each(|(t, &(k, r0, r1))| {
-                    let rows = r1 - r0;
-                    let off = (k * b + r0) * h;
-                    let w = theta[lay.w[l] + k * h * h..].as_ptr();
-                    // SAFETY: rows r0..r1 of member k in the layer below belong to this task.
-                    unsafe {
-                        let d = dz_below.slice(off, rows * h);
-                        matmul(
-                            rows,
-                            h,
-                            h,
-                            d.as_mut_ptr(),
-                            h,
-                            false,
-                            dz[off..].as_ptr(),
-                            h,
-                            1,
-                            w,
-                            1,
-                            h,
-                        );
-                        for r in 0..rows {
-                            row_backward(
-                                l - 1,
-                                t,
-                                &mut d[r * h..(r + 1) * h],
-                                off + r * h,
-                                k * b + r0 + r,
-                            );
-                        }
-                    }
-                });
-            };
-            rayon::join(weight_grads, input_grads);
+            });
         }
 
         if let Some((from, dx)) = want.input_from {
