@@ -126,6 +126,11 @@ pub struct TrainConfig {
     /// Overrides the covariance MLP's width (Fig. 7; 0 keeps 128).
     #[serde(default)]
     pub cov_hidden: usize,
+    /// End the run at the first evaluation whose success rate is at least this, as if its
+    /// budget were spent (a pilot that asks "how many steps to 80 %?" need not run on); unset:
+    /// run to `steps`. Not an official setting: unset, the written config is unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_at_success: Option<f64>,
     /// The demonstrations (`[demos]`).
     #[serde(default)]
     pub demos: DemoConfig,
@@ -176,6 +181,7 @@ impl Default for TrainConfig {
             hidden: 0,
             actor_dropout: 0.0,
             cov_hidden: 0,
+            stop_at_success: None,
             demos: DemoConfig::default(),
             td3: Td3Config::default(),
             replay: ReplayConfig::default(),
@@ -325,6 +331,8 @@ impl TrainConfig {
         actor_dropout: f64,
         /// Sets `cov_hidden`.
         cov_hidden: usize,
+        /// Sets `stop_at_success`.
+        stop_at_success: Option<f64>,
         /// Sets `device`, where the learner trains.
         device: Compute,
     }
@@ -425,6 +433,11 @@ impl TrainConfig {
         need(self.horizon > 0, "horizon", "> 0");
         need(self.checkpoint_every > 0, "checkpoint_every", "> 0");
         need(self.exploration_std >= 0.0, "exploration_std", "≥ 0");
+        need(
+            self.stop_at_success.is_none_or(|t| t > 0.0 && t <= 1.0),
+            "stop_at_success",
+            "in (0, 1] (or unset)",
+        );
         need(self.max_consecutive_env_failures > 0, "max_consecutive_env_failures", "> 0");
         need(self.td3.batch_size > 0, "td3.batch_size", "> 0");
         need(self.td3.update_every > 0, "td3.update_every", "> 0");

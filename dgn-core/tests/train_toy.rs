@@ -327,6 +327,47 @@ fn the_same_seed_gives_the_same_eval_csv() {
     }
 }
 
+/// `stop_at_success` ends the run at the first evaluation that reaches it, and the run up to
+/// there is the uninterrupted run's prefix: the same eval.csv rows and train.csv episodes, then
+/// DONE and the policy, as at the budget's end.
+#[test]
+fn a_run_stops_at_its_first_evaluation_at_the_success_threshold() {
+    let full_dir = out_dir("stop-full");
+    // IBRL on a BC policy that solves part of the task, so the success rate climbs.
+    let mut cfg = config("ibrl", 1000);
+    cfg.demos.num = 30;
+    cfg.eval_episodes = 20;
+    cfg.bc.epochs = 4;
+    cfg.bc.epoch_len = 500;
+    let full = train(&cfg, &factory, &demos(30), &full_dir, false, &mut Silent).unwrap();
+    // The first evaluation after step 0 that beats every earlier one sets the threshold.
+    let rates: Vec<f64> = full.evals.iter().map(|e| e.success_rate).collect();
+    let i = (1..rates.len())
+        .find(|&i| rates[..i].iter().all(|&r| r < rates[i]))
+        .unwrap_or_else(|| panic!("no evaluation beats the ones before it: {rates:?}"));
+    let hit = &full.evals[i];
+    let dir = out_dir("stop-early");
+    let early = TrainConfig { stop_at_success: Some(hit.success_rate), ..cfg.clone() };
+    let s = train(&early, &factory, &demos(30), &dir, false, &mut Silent).unwrap();
+    assert_eq!(s.evals, full.evals[..=i].to_vec());
+    assert_eq!(s.steps, hit.step);
+    let eval: Vec<String> = read(&full_dir.join("eval.csv")).lines().map(String::from).collect();
+    assert_eq!(read(&dir.join("eval.csv")), eval[..=i + 1].join("\n") + "\n");
+    let (rows, full_rows) = (train_rows(&dir), train_rows(&full_dir));
+    assert!(rows.len() > 1 && rows.len() < full_rows.len());
+    assert_eq!(rows, full_rows[..rows.len()]);
+    assert!(dir.join("DONE").is_file() && dir.join("policy").exists());
+    assert!(read(&dir.join("config.toml")).contains("stop_at_success"));
+    assert!(!read(&full_dir.join("config.toml")).contains("stop_at_success"));
+    // Out of (0, 1] is refused by name.
+    let bad = TrainConfig { stop_at_success: Some(1.5), ..cfg };
+    let err = train(&bad, &factory, &demos(30), &out_dir("stop-bad"), false, &mut Silent);
+    assert!(matches!(&err, Err(TrainError::Config(m)) if m.contains("stop_at_success")), "{err:?}");
+    for d in [full_dir, dir] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
 /// Runs `cfg` on [`Reach`], or with `flaky` on [`Flaky`] envs with injected failures.
 fn train_toy(
     cfg: &TrainConfig,

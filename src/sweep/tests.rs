@@ -265,6 +265,21 @@ fn figure(stem: &str) -> Vec<PlannedRun> {
     s.expand(&spec::spec_dir(&path), &[]).unwrap()
 }
 
+/// The Square pilot: DGN and RLPD, one seed, to 150k steps or the first evaluation ≥ 80 %.
+#[test]
+fn the_square_pilot_stops_at_80_percent_or_150k_steps() {
+    let runs = figure("square_pilot_cpu");
+    let labels: Vec<&str> = runs.iter().map(|r| r.label.as_str()).collect();
+    assert_eq!(labels, ["DGN", "RLPD"]);
+    for r in &runs {
+        let c = spec::run_config(r).unwrap();
+        assert_eq!((r.task.as_str(), c.seed, c.steps), ("square", 1, 150_000), "{}", r.dir);
+        assert_eq!(c.stop_at_success, Some(0.8), "{}", r.dir);
+        assert_eq!((c.eval_every, c.eval_episodes, c.demos.num), (2_500, 50, 50), "{}", r.dir);
+        assert_eq!(c.preset.name(), "cpu");
+    }
+}
+
 #[test]
 fn the_figure_specs_carry_the_papers_settings() {
     for n in 3..=7 {

@@ -149,7 +149,7 @@ pub(crate) fn train_method<F: EnvFactory>(
     run.start_loop();
     loop {
         run.evaluate_if_due(observer)?;
-        if run.c.step >= cfg.steps {
+        if run.c.step >= cfg.steps || run.reached_stop_success() {
             break;
         }
         run.refit_if_due(observer);

@@ -478,6 +478,12 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         self.record_timings(false)
     }
 
+    /// Whether the latest evaluation reached `stop_at_success`.
+    pub(super) fn reached_stop_success(&self) -> bool {
+        let last = self.evals.last().map(|e| e.success_rate);
+        self.cfg.stop_at_success.is_some_and(|t| last.is_some_and(|r| r >= t))
+    }
+
     /// Starts the RL loop's clock (step 4).
     pub(super) fn start_loop(&mut self) {
         let file = TimingsFile::open(self.out, self.c.step);
