@@ -47,19 +47,31 @@ pub(crate) struct DiagLog {
 }
 
 impl DiagLog {
-    /// A fresh run starts the file over; a resumed one appends.
-    pub fn open(path: &Path, fresh: bool) -> std::io::Result<DiagLog> {
-        let file = OpenOptions::new()
-            .create(true)
-            .write(true)
-            .append(!fresh)
-            .truncate(fresh)
-            .open(path)?;
-        let mut log = DiagLog { file: BufWriter::new(file), path: path.to_path_buf() };
-        if fresh {
-            writeln!(log.file, "{HEADER}")?;
-        }
-        Ok(log)
+    /// A fresh run (`resume_from = None`) starts the file over. A run resumed from its
+    /// checkpoint at env step `S` keeps the rows logged up to it (`step ≤ S`: pretraining's rows
+    /// have step 0, an online row the step of its update) and drops those a killed attempt
+    /// wrote after it, which the resumed run writes again, then appends.
+    pub fn open(path: &Path, resume_from: Option<u64>) -> std::io::Result<DiagLog> {
+        let kept = match resume_from {
+            None => format!("{HEADER}\n"),
+            Some(at) => {
+                let old = std::fs::read_to_string(path).unwrap_or_default();
+                let mut kept = format!("{HEADER}\n");
+                for line in old.lines().skip(1) {
+                    let step = line.split(',').nth(2).and_then(|s| s.parse::<u64>().ok());
+                    if step.is_some_and(|s| s <= at) {
+                        kept.push_str(line);
+                        kept.push('\n');
+                    }
+                }
+                kept
+            }
+        };
+        let tmp = path.with_extension("csv.tmp");
+        std::fs::write(&tmp, kept)?;
+        std::fs::rename(&tmp, path)?;
+        let file = OpenOptions::new().append(true).open(path)?;
+        Ok(DiagLog { file: BufWriter::new(file), path: path.to_path_buf() })
     }
 
     pub fn path(&self) -> &Path {
@@ -198,16 +210,25 @@ mod tests {
         assert!((get("q_term") + get("bc_term") - get("actor_loss")).abs() < 1e-15);
     }
 
+    /// A resume from step 6 keeps the rows up to it (pretraining's at step 0 included), drops a
+    /// killed attempt's later rows, and appends; a fresh start empties the file.
     #[test]
-    fn the_log_appends_on_resume() {
+    fn the_log_resumes_at_its_checkpoint() {
         let dir = std::env::temp_dir().join(format!("dgn-diag-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("diag.csv");
-        DiagLog::open(&path, true).unwrap().rows("online", 0, 5, &[("a".into(), 1.0)]).unwrap();
-        DiagLog::open(&path, false).unwrap().rows("online", 1, 6, &[("a".into(), 2.0)]).unwrap();
+        let mut log = DiagLog::open(&path, None).unwrap();
+        log.rows("offline", 500, 0, &[("a".into(), 0.5)]).unwrap();
+        log.rows("online", 0, 5, &[("a".into(), 1.0)]).unwrap();
+        log.rows("online", 1, 6, &[("a".into(), 2.0)]).unwrap();
+        log.rows("online", 2, 7, &[("a".into(), 3.0)]).unwrap();
+        drop(log);
+        DiagLog::open(&path, Some(6)).unwrap().rows("online", 2, 7, &[("a".into(), 4.0)]).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
-        assert_eq!(text, format!("{HEADER}\nonline,0,5,a,1.000000e0\nonline,1,6,a,2.000000e0\n"));
-        DiagLog::open(&path, true).unwrap();
+        let rows =
+            "offline,500,0,a,5.000000e-1\nonline,0,5,a,1.000000e0\nonline,1,6,a,2.000000e0\n";
+        assert_eq!(text, format!("{HEADER}\n{rows}online,2,7,a,4.000000e0\n"));
+        DiagLog::open(&path, None).unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{HEADER}\n"));
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -444,6 +444,11 @@ fn killed_and_resumed_matches_uninterrupted(algo: &str, flaky: bool) {
     assert_eq!(summary.steps, 600);
     assert_eq!(read(&killed.join("eval.csv")), read(&full.join("eval.csv")));
     assert_eq!(train_rows(&killed), train_rows(&full));
+    // RFT's and IQL's diagnostics: the killed attempt's rows past the checkpoint are not kept
+    // twice.
+    if full.join("diag.csv").is_file() {
+        assert_eq!(read(&killed.join("diag.csv")), read(&full.join("diag.csv")));
+    }
     // A second events file, starting over at the checkpoint: after TensorBoard's purge the
     // scalars are the uninterrupted run's.
     let files = event_files(&killed);

@@ -183,7 +183,8 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         let diag = match pretrained {
             true => {
                 let path = out.join("diag.csv");
-                let log = DiagLog::open(&path, latest.is_none()).map_err(io_err(&path))?;
+                let resume_from = latest.is_some().then_some(c.step);
+                let log = DiagLog::open(&path, resume_from).map_err(io_err(&path))?;
                 let probe = demo_buf.iter().flat_map(|d| d.obs.iter().copied()).collect();
                 Some((log, probe))
             }
