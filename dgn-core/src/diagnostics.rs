@@ -47,26 +47,24 @@ pub(crate) struct DiagLog {
 }
 
 impl DiagLog {
-    /// A fresh run (`resume_from = None`) starts the file over. A run resumed from its
-    /// checkpoint at env step `S` keeps the rows logged up to it (`step ≤ S`: pretraining's rows
-    /// have step 0, an online row the step of its update) and drops those a killed attempt
-    /// wrote after it, which the resumed run writes again, then appends.
-    pub fn open(path: &Path, resume_from: Option<u64>) -> std::io::Result<DiagLog> {
-        let kept = match resume_from {
-            None => format!("{HEADER}\n"),
-            Some(at) => {
-                let old = std::fs::read_to_string(path).unwrap_or_default();
-                let mut kept = format!("{HEADER}\n");
-                for line in old.lines().skip(1) {
-                    let step = line.split(',').nth(2).and_then(|s| s.parse::<u64>().ok());
-                    if step.is_some_and(|s| s <= at) {
+    /// A fresh run (`keep = None`) starts the file over. A resumed run keeps the rows `keep`
+    /// takes (by update and step: those logged up to its checkpoint or pretraining point) and
+    /// drops those a killed attempt wrote after it, which the resumed run writes again; then it
+    /// appends.
+    pub fn open(path: &Path, keep: Option<&dyn Fn(u64, u64) -> bool>) -> std::io::Result<DiagLog> {
+        let mut kept = format!("{HEADER}\n");
+        if let Some(keep) = keep {
+            let old = std::fs::read_to_string(path).unwrap_or_default();
+            for line in old.lines().skip(1) {
+                let mut f = line.split(',').skip(1).map(|x| x.parse::<u64>().ok());
+                if let (Some(Some(update)), Some(Some(step))) = (f.next(), f.next()) {
+                    if keep(update, step) {
                         kept.push_str(line);
                         kept.push('\n');
                     }
                 }
-                kept
             }
-        };
+        }
         let tmp = path.with_extension("csv.tmp");
         std::fs::write(&tmp, kept)?;
         std::fs::rename(&tmp, path)?;
@@ -223,7 +221,11 @@ mod tests {
         log.rows("online", 1, 6, &[("a".into(), 2.0)]).unwrap();
         log.rows("online", 2, 7, &[("a".into(), 3.0)]).unwrap();
         drop(log);
-        DiagLog::open(&path, Some(6)).unwrap().rows("online", 2, 7, &[("a".into(), 4.0)]).unwrap();
+        let up_to_6 = |_: u64, step: u64| step <= 6;
+        DiagLog::open(&path, Some(&up_to_6))
+            .unwrap()
+            .rows("online", 2, 7, &[("a".into(), 4.0)])
+            .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let rows =
             "offline,500,0,a,5.000000e-1\nonline,0,5,a,1.000000e0\nonline,1,6,a,2.000000e0\n";

@@ -332,7 +332,7 @@ fn the_same_seed_gives_the_same_eval_csv() {
 /// DONE and the policy, as at the budget's end.
 #[test]
 fn a_run_stops_at_its_first_evaluation_at_the_success_threshold() {
-    let full_dir = out_dir("stop-full");
+    let full_dir = out_dir("at-success-full");
     // IBRL on a BC policy that solves part of the task, so the success rate climbs.
     let mut cfg = config("ibrl", 1000);
     cfg.demos.num = 30;
@@ -346,7 +346,7 @@ fn a_run_stops_at_its_first_evaluation_at_the_success_threshold() {
         .find(|&i| rates[..i].iter().all(|&r| r < rates[i]))
         .unwrap_or_else(|| panic!("no evaluation beats the ones before it: {rates:?}"));
     let hit = &full.evals[i];
-    let dir = out_dir("stop-early");
+    let dir = out_dir("at-success-early");
     let early = TrainConfig { stop_at_success: Some(hit.success_rate), ..cfg.clone() };
     let s = train(&early, &factory, &demos(30), &dir, false, &mut Silent).unwrap();
     assert_eq!(s.evals, full.evals[..=i].to_vec());
@@ -361,7 +361,7 @@ fn a_run_stops_at_its_first_evaluation_at_the_success_threshold() {
     assert!(!read(&full_dir.join("config.toml")).contains("stop_at_success"));
     // Out of (0, 1] is refused by name.
     let bad = TrainConfig { stop_at_success: Some(1.5), ..cfg };
-    let err = train(&bad, &factory, &demos(30), &out_dir("stop-bad"), false, &mut Silent);
+    let err = train(&bad, &factory, &demos(30), &out_dir("at-success-bad"), false, &mut Silent);
     assert!(matches!(&err, Err(TrainError::Config(m)) if m.contains("stop_at_success")), "{err:?}");
     for d in [full_dir, dir] {
         std::fs::remove_dir_all(d).unwrap();
@@ -389,7 +389,79 @@ fn resume_child() {
     let Some(dir) = std::env::var_os("DGN_TOY_CHILD_DIR") else { return };
     let algo = std::env::var("DGN_TOY_ALGO").unwrap();
     let flaky = std::env::var_os("DGN_TOY_FLAKY").is_some();
-    train_toy(&config(&algo, 600), flaky, Path::new(&dir), false).unwrap();
+    let cfg = match std::env::var_os("DGN_TOY_LONG_OFFLINE") {
+        Some(_) => long_offline_iql(),
+        None => config(&algo, 600),
+    };
+    train_toy(&cfg, flaky, Path::new(&dir), false).unwrap();
+}
+
+/// IQL with 3000 offline updates, evaluated (and so resumable) every 1000.
+fn long_offline_iql() -> TrainConfig {
+    let mut c = config("iql", 300);
+    c.iql.offline_updates = 3000;
+    c.iql.offline_eval_every = 1000;
+    c
+}
+
+/// An IQL run SIGKILLed mid-pretraining, after its point at 1000 offline updates and the
+/// diag.csv row at 1500, resumes from the point and ends as the uninterrupted run: the same
+/// pretrain.csv, diag.csv, eval.csv and train.csv, and no point left once it checkpoints.
+#[test]
+fn iql_killed_during_pretraining_resumes_from_its_point() {
+    let full = out_dir("full-iql-offline");
+    train_toy(&long_offline_iql(), false, &full, false).unwrap();
+    assert!(!full.join("pretrain_point").exists());
+
+    let killed = out_dir("killed-iql-offline");
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args(["--ignored", "--exact", "resume_child", "--nocapture"])
+        .env("DGN_TOY_CHILD_DIR", &killed)
+        .env("DGN_TOY_ALGO", "iql")
+        .env("DGN_TOY_LONG_OFFLINE", "1")
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    loop {
+        let point = std::fs::read_to_string(killed.join("pretrain_point/point.json"));
+        let diag = std::fs::read_to_string(killed.join("diag.csv")).unwrap_or_default();
+        if point.is_ok_and(|p| p.contains("\"done\":1000")) && diag.contains("offline,1500,") {
+            break;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "child finished before it was killed");
+        assert!(t0.elapsed() < Duration::from_secs(300), "child made no pretraining point");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    assert!(!killed.join("checkpoints").exists(), "killed after pretraining");
+    /// The notes and the pretraining progress a run reports.
+    #[derive(Default)]
+    struct Seen(Vec<String>, Vec<usize>);
+    impl Observer for Seen {
+        fn note(&mut self, msg: &str) {
+            self.0.push(msg.to_string());
+        }
+        fn pretrain(&mut self, _phase: &str, done: usize, _total: usize) {
+            self.1.push(done);
+        }
+    }
+    let mut seen = Seen::default();
+    let summary =
+        train(&long_offline_iql(), &factory, &demos(8), &killed, true, &mut seen).unwrap();
+    assert_eq!(summary.steps, 300);
+    // It went on from the point: its first progress report is past 1000 updates.
+    assert!(seen.0.iter().any(|n| n.contains("after 1000 updates")), "{:?}", seen.0);
+    assert_eq!(seen.1.first(), Some(&1500), "{:?}", seen.1);
+    for f in ["pretrain.csv", "diag.csv", "eval.csv"] {
+        assert_eq!(read(&killed.join(f)), read(&full.join(f)), "{f}");
+    }
+    assert_eq!(train_rows(&killed), train_rows(&full));
+    assert_eq!(tb_scalars(&killed), tb_scalars(&full));
+    assert!(!killed.join("pretrain_point").exists());
+    for d in [full, killed] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
 }
 
 fn killed_and_resumed_matches_uninterrupted(algo: &str, flaky: bool) {

@@ -22,14 +22,25 @@ use crate::updates::{AgentStats, Batches, UpdateDiag};
 
 pub(super) struct IqlMethod {
     agent: IqlAgent,
+    /// The nets' width and device, to reload the agent from a pretraining point.
+    hidden: usize,
+    device: Device,
 }
 
 impl IqlMethod {
     pub(super) fn new(cfg: &TrainConfig, nets: &NetsConfig, device: &Device) -> Self {
         let (obs_dim, action_dim) = (nets.actor.obs_dim, nets.actor.action_dim);
-        Self {
-            agent: IqlAgent::new(cfg.iql.clone(), obs_dim, action_dim, nets.actor.hidden, device),
-        }
+        let hidden = nets.actor.hidden;
+        let agent = IqlAgent::new(cfg.iql.clone(), obs_dim, action_dim, hidden, device);
+        Self { agent, hidden, device: device.clone() }
+    }
+
+    /// The agent [`IqlAgent::save`] wrote in `dir`, on this method's device.
+    fn reload(&mut self, dir: &Path) -> Result<(), String> {
+        let (obs_dim, action_dim) = self.agent.policy().dims();
+        let cfg = self.agent.cfg.clone();
+        self.agent = IqlAgent::load(cfg, obs_dim, action_dim, self.hidden, dir, &self.device)?;
+        Ok(())
     }
 }
 
@@ -39,14 +50,21 @@ impl Method for IqlMethod {
         nets: &NetsConfig,
         device: &Device,
     ) -> Result<Box<dyn Method>, String> {
-        Ok(Box::new(Self { agent: self.agent.moved(nets.actor.hidden, device)? }))
+        let hidden = nets.actor.hidden;
+        Ok(Box::new(Self {
+            agent: self.agent.moved(hidden, device)?,
+            hidden,
+            device: device.clone(),
+        }))
     }
 
     /// `iql.offline_updates` updates on the replay (the demos alone at this point), with
     /// `diag.csv` rows every 500 and an evaluation of the mean action every
-    /// `iql.offline_eval_every` (`train_iql.py:540-545`) into `pretrain.csv`.
+    /// `iql.offline_eval_every` (`train_iql.py:540-545`) into `pretrain.csv`, each followed by
+    /// a resume point (update `k` draws from its own stream, so a resumed run is exact).
     fn pretrain(&mut self, p: &mut dyn Pretraining) -> Result<WarmupPolicy, TrainError> {
         let cfg = p.cfg().clone();
+        let start = p.resume_point("iql", &mut |dir| self.reload(dir))? as usize;
         let q = &mut self.agent;
         let (n, every) = (cfg.iql.offline_updates, cfg.iql.offline_eval_every);
         // The file exists when an offline evaluation is due, as RFT's always does.
@@ -54,9 +72,11 @@ impl Method for IqlMethod {
         if evaluates {
             p.open_log()?;
         }
-        let values = iql_values(q, p.probe(), None);
-        p.diag("offline", 0, 0, &values)?;
-        for k in 0..n {
+        if start == 0 {
+            let values = iql_values(q, p.probe(), None);
+            p.diag("offline", 0, 0, &values)?;
+        }
+        for k in start..n {
             let mut rng = stream_rng(cfg.seed, Stream::Pretrain, k as u64);
             let b = p.replay().sample(&mut rng, q.cfg.batch_size);
             let s = q.update(&b, &mut rng);
@@ -69,6 +89,9 @@ impl Method for IqlMethod {
                 let policy = EvalPolicy::GaussianMean(q.policy());
                 let (round, step) = (((k + 1) / every - 1) as u64, (k + 1) as u64);
                 p.evaluate("iql", &policy, round, step)?;
+                if k + 1 < n {
+                    p.save_point("iql", (k + 1) as u64, &|dir| q.save(dir))?;
+                }
             }
         }
         Ok(WarmupPolicy::Uniform)

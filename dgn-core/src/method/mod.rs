@@ -147,6 +147,24 @@ pub(crate) trait Pretraining {
         step: u64,
         values: &[(String, f64)],
     ) -> Result<(), TrainError>;
+    /// Where a resumed run's pretraining goes on: the updates of `phase` a killed attempt saved
+    /// with [`save_point`](Self::save_point), after `load` restored the method from that
+    /// point's directory; 0 (and no `load`) when there is none. Call it before
+    /// [`open_log`](Self::open_log), which then keeps `pretrain.csv`'s rows up to the point.
+    fn resume_point(
+        &mut self,
+        phase: &str,
+        load: &mut dyn FnMut(&Path) -> Result<(), String>,
+    ) -> Result<u64, TrainError>;
+    /// Saves pretraining's progress after `done` updates of `phase` (`save` writes the method
+    /// into the directory it is given), so that a run killed later resumes from here rather
+    /// than from the start. Every draw of pretraining must come from per-update streams.
+    fn save_point(
+        &mut self,
+        phase: &str,
+        done: u64,
+        save: &dyn Fn(&Path) -> Result<(), String>,
+    ) -> Result<(), TrainError>;
 }
 
 /// Whether `algo` needs a BC policy before it is built (IBRL's, trained or loaded first).

@@ -9,7 +9,7 @@ use burn::tensor::Device;
 use super::bc::ibrl_bc_policy;
 use super::log::{eval_csv, CsvLog, EpisodeRow, Tb, TbColumns, EVAL_CSV_HEADER, TRAIN_CSV_HEADER};
 use super::observer::{stop_if_asked, Observer};
-use super::pretrain::PretrainRun;
+use super::pretrain::{point_dir, Point, PretrainRun};
 use super::{save_policy, Summary};
 use crate::checkpoint::{self, Counters, EnvFailures};
 use crate::config::{DemoCut, TrainConfig};
@@ -101,6 +101,8 @@ pub(super) struct Run<'a, F: EnvFactory> {
     pub(super) timings: Timings,
     /// When the RL loop started, at which step, and where its timings go (step 4 on).
     pub(super) timed_loop: Option<(Instant, u64, TimingsFile)>,
+    /// The pretraining point a resumed run found, for [`pretrain`](Self::pretrain).
+    pub(super) point: Option<Point>,
 }
 
 impl<'a, F: EnvFactory> Run<'a, F> {
@@ -180,11 +182,27 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             let cols = TbColumns::new("pretrain", EVAL_CSV_HEADER);
             tb.rows_since(&cols, text.lines().skip(1))?;
         }
+        // A pretraining point counts only for a resumed run that has no checkpoint yet; any
+        // other start discards it.
+        let point = match resume && latest.is_none() {
+            true => Point::find(out),
+            false => {
+                let _ = fs::remove_dir_all(point_dir(out));
+                None
+            }
+        };
         let diag = match pretrained {
             true => {
                 let path = out.join("diag.csv");
-                let resume_from = latest.is_some().then_some(c.step);
-                let log = DiagLog::open(&path, resume_from).map_err(io_err(&path))?;
+                let up_to_checkpoint = |_: u64, step: u64| step <= c.step;
+                let up_to_point =
+                    |update: u64, step: u64| point.as_ref().is_some_and(|p| p.keeps(update, step));
+                let keep: Option<&dyn Fn(u64, u64) -> bool> = match (&latest, &point) {
+                    (Some(_), _) => Some(&up_to_checkpoint),
+                    (None, Some(_)) => Some(&up_to_point),
+                    (None, None) => None,
+                };
+                let log = DiagLog::open(&path, keep).map_err(io_err(&path))?;
                 let probe = demo_buf.iter().flat_map(|d| d.obs.iter().copied()).collect();
                 Some((log, probe))
             }
@@ -215,6 +233,7 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             last_ckpt: c.step,
             timings: Timings::default(),
             timed_loop: None,
+            point,
             c,
         })
     }
@@ -232,6 +251,8 @@ impl<'a, F: EnvFactory> Run<'a, F> {
             log: None,
             diag: self.diag.as_mut(),
             observer,
+            point: self.point.take(),
+            kept_rows: 0,
         };
         self.warmup = self.method.pretrain(&mut p)?;
         Ok(())
@@ -475,6 +496,8 @@ impl<'a, F: EnvFactory> Run<'a, F> {
         save_policy(&self.policy(), self.cfg, self.out)?;
         observer.checkpoint(self.c.step, &dir);
         self.last_ckpt = self.c.step;
+        // A checkpoint supersedes the pretraining point: a resume starts after pretraining.
+        let _ = fs::remove_dir_all(point_dir(self.out));
         self.timings.checkpoint += t0.elapsed();
         self.record_timings(false)
     }
