@@ -84,6 +84,11 @@ impl TimingsFile {
         Self { path, earlier, first_step }
     }
 
+    /// The env step this attempt's loop started at.
+    pub fn first_step(&self) -> u64 {
+        self.first_step
+    }
+
     /// Rewrites this attempt's line (`finished`: the loop reached its last step).
     pub fn write(&self, t: &Timings, finished: bool) -> std::io::Result<()> {
         let line = attempt_line(t, self.first_step, finished);

@@ -117,33 +117,33 @@ impl SimdLevel {
     }
 }
 
-/// `0` = not forced, else `1 +` the level.
+/// `0` = not forced, else `1 +` the level (already capped at the CPU's).
 static FORCED: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
-static FROM_ENV: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+/// `DGN_SIMD`'s level capped at the CPU's, read once.
+static DEFAULT: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
 
 /// The level dgn-core's kernels run at now: [`force_simd`]'s, else `DGN_SIMD`'s (an unknown
 /// value warns once and is ignored; the `dgn` binary refuses it at start-up), else the CPU's
 /// best, never wider than the CPU's.
 pub fn simd_level() -> SimdLevel {
-    let forced = FORCED.load(std::sync::atomic::Ordering::Relaxed);
-    let wanted = match forced {
-        0 => *FROM_ENV.get_or_init(|| {
-            SimdLevel::from_env()
-                .unwrap_or_else(|e| {
-                    eprintln!("warning: {e}; using the CPU's best");
-                    None
-                })
-                .unwrap_or(SimdLevel::Avx512)
+    match FORCED.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => *DEFAULT.get_or_init(|| {
+            let wanted = SimdLevel::from_env().unwrap_or_else(|e| {
+                eprintln!("warning: {e}; using the CPU's best");
+                None
+            });
+            wanted.unwrap_or(SimdLevel::Avx512).min(SimdLevel::detected())
         }),
         n => SimdLevel::ALL[(n - 1) as usize],
-    };
-    wanted.min(SimdLevel::detected())
+    }
 }
 
-/// Forces a level for the whole process (`None`: back to the default). For tests and
-/// benchmarks; since every level gives the same bits, other threads' results do not change.
+/// Forces a level for the whole process, capped at the CPU's (`None`: back to the default).
+/// For tests and benchmarks; since every level gives the same bits, other threads' results do
+/// not change.
 pub fn force_simd(level: Option<SimdLevel>) {
-    let v = level.map_or(0, |l| 1 + SimdLevel::ALL.iter().position(|&x| x == l).unwrap() as u8);
+    let capped = level.map(|l| l.min(SimdLevel::detected()));
+    let v = capped.map_or(0, |l| 1 + SimdLevel::ALL.iter().position(|&x| x == l).unwrap() as u8);
     FORCED.store(v, std::sync::atomic::Ordering::Relaxed);
 }
 

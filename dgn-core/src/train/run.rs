@@ -99,8 +99,8 @@ pub(super) struct Run<'a, F: EnvFactory> {
     pub(super) wall_before: f64,
     pub(super) last_ckpt: u64,
     pub(super) timings: Timings,
-    /// When the RL loop started, at which step, and where its timings go (step 4 on).
-    pub(super) timed_loop: Option<(Instant, u64, TimingsFile)>,
+    /// When the RL loop started and where its timings go (step 4 on).
+    pub(super) timed_loop: Option<(Instant, TimingsFile)>,
     /// The pretraining point a resumed run found, for [`pretrain`](Self::pretrain).
     pub(super) point: Option<Point>,
 }
@@ -510,16 +510,15 @@ impl<'a, F: EnvFactory> Run<'a, F> {
 
     /// Starts the RL loop's clock (step 4).
     pub(super) fn start_loop(&mut self) {
-        let file = TimingsFile::open(self.out, self.c.step);
-        self.timed_loop = Some((Instant::now(), self.c.step, file));
+        self.timed_loop = Some((Instant::now(), TimingsFile::open(self.out, self.c.step)));
     }
 
     /// Brings the loop's wall time and step count up to now and rewrites this attempt's line
     /// of `timings.jsonl`.
     pub(super) fn record_timings(&mut self, finished: bool) -> Result<(), TrainError> {
-        let Some((start, first_step, file)) = &self.timed_loop else { return Ok(()) };
+        let Some((start, file)) = &self.timed_loop else { return Ok(()) };
         self.timings.wall = start.elapsed();
-        self.timings.steps = self.c.step - first_step;
+        self.timings.steps = self.c.step - file.first_step();
         file.write(&self.timings, finished).map_err(io_err(self.out))
     }
 
