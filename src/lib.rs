@@ -5,6 +5,7 @@ pub mod bench_learner;
 pub mod bench_peak;
 pub mod bench_render;
 pub mod bench_train;
+pub mod claims;
 pub mod curves;
 pub mod demos;
 pub mod inspect;

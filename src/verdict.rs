@@ -175,7 +175,7 @@ pub fn verdict_table(runs: &[Run], reference: Option<&str>) -> Result<String, St
 
 /// The seeds' first steps at the threshold, mean ± s.e., a seed that never got there counted at
 /// the budget: then the mean is a lower bound, marked `≥`, with the censored count.
-fn first_mean(seeds: &[SeedStats], budget: u64) -> String {
+pub(crate) fn first_mean(seeds: &[SeedStats], budget: u64) -> String {
     if seeds.is_empty() {
         return "–".into();
     }

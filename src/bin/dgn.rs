@@ -1,6 +1,6 @@
 //! `dgn`: the dgn-rs command line.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
@@ -84,6 +84,20 @@ enum Command {
     /// Plot an eval.csv column (success rate) vs env steps, mean ± s.e. over seeds, one panel
     /// per task, from sweep directories (manifest.json) or run directories; writes FIG.csv too.
     Plot(PlotArgs),
+    /// The paper's claims C1–C5, each read by its decision rule (docs/RESULTS.md) from its
+    /// figure's published sweep ROOT/fig{3..7}_SCALE: supported, not supported, inconclusive,
+    /// or not yet measured while a curve lacks 3 seeds at the budget. Prints a markdown table.
+    Claims {
+        /// Where the published sweeps are (scripts/sweep-publish --to ROOT).
+        #[arg(default_value = "docs/sweeps")]
+        root: PathBuf,
+        /// The sweeps' scale suffix: fig3_<SCALE>.
+        #[arg(long, default_value = "cpu")]
+        scale: String,
+        /// The env steps a seed must reach to count.
+        #[arg(long, default_value_t = 30000)]
+        budget: u64,
+    },
     /// Render a run's policy, or a demo file's demos, to an animated GIF (headless: EGL and
     /// Mesa's software rasteriser, no display or GPU). Frames are captioned with the episode,
     /// step and success; an episode's last frame has a green (success) or red border.
@@ -676,6 +690,18 @@ fn plot(a: PlotArgs) -> CliResult {
     Ok(())
 }
 
+fn claims(root: &Path, scale: &str, budget: u64) -> CliResult {
+    if !root.is_dir() {
+        return Err(format!(
+            "{}: no such directory (expected the published sweeps)",
+            root.display()
+        )
+        .into());
+    }
+    print!("{}", dgn_rs::claims::table(root, scale, budget)?);
+    Ok(())
+}
+
 fn parse_task(s: &str) -> Result<TaskKind, String> {
     TaskKind::parse(s)
         .ok_or_else(|| format!("unknown task {s:?}; expected one of lift, can, square, tool_hang"))
@@ -704,6 +730,7 @@ fn main() -> ExitCode {
         Command::Train(args) => train(*args),
         Command::Sweep(args) => sweep(*args),
         Command::Plot(args) => plot(args),
+        Command::Claims { root, scale, budget } => claims(&root, &scale, budget),
         Command::Video(args) => video(*args),
         Command::Bench {
             what: Bench::Learner { preset, iters, threads, default_malloc, learner, device, json },

@@ -1,0 +1,489 @@
+//! The paper's five claims (§5), each read from its figure's sweep by the decision rules
+//! `docs/RESULTS.md` fixed on 2026-12-22, before the runs that decide them had finished. A rule
+//! here is its sentence there as data: a list of comparisons of two curves' areas, each with
+//! what the claim wants of it. `dgn claims ROOT` prints the claims table from the published
+//! sweeps `ROOT/fig{3..7}_cpu`.
+//!
+//! A claim is *supported* when every comparison gives what it wants, *not supported* when any
+//! is resolved the other way, and *inconclusive at 3 seeds* otherwise. No verdict is given while
+//! a curve it names has fewer than [`SEEDS`] seeds at the budget.
+
+use std::fmt::Write;
+use std::path::Path;
+
+use crate::curves::{load_runs, mean_se, Run};
+use crate::verdict::{first_mean, SeedStats, Welch};
+
+/// Seeds every curve needs at the budget before its claim gets a verdict.
+pub const SEEDS: usize = 3;
+
+/// Two curves *match* when the 95 % interval of their difference in area lies inside ±15 pp.
+pub const MATCH: f64 = 0.15;
+
+/// What a claim wants of one comparison `a − b`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Want {
+    /// `a` beats `b`: the interval lies above 0.
+    Beats,
+    /// `a` beats or matches `b`.
+    BeatsOrMatches,
+    /// `a` and `b` match.
+    Matches,
+}
+
+impl Want {
+    fn holds(self, w: &Welch) -> bool {
+        let matched = w.lo >= -MATCH && w.hi <= MATCH;
+        match self {
+            Want::Beats => w.lo > 0.0,
+            Want::BeatsOrMatches => w.lo > 0.0 || matched,
+            Want::Matches => matched,
+        }
+    }
+
+    /// Resolved the other way: `b` beats `a` (or, for a match, the two are resolved apart).
+    fn contradicted(self, w: &Welch) -> bool {
+        match self {
+            Want::Beats | Want::BeatsOrMatches => w.hi < 0.0,
+            Want::Matches => w.lo > 0.0 || w.hi < 0.0,
+        }
+    }
+
+    fn words(self) -> &'static str {
+        match self {
+            Want::Beats => "beats",
+            Want::BeatsOrMatches => "beats or matches",
+            Want::Matches => "matches",
+        }
+    }
+}
+
+/// One comparison: curve `a` against curve `b` in figure panel `panel`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Part {
+    pub panel: &'static str,
+    pub a: &'static str,
+    pub b: &'static str,
+    pub want: Want,
+}
+
+/// A claim, the sweep that decides it and its rule.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Claim {
+    pub id: &'static str,
+    pub text: &'static str,
+    /// The sweep directory's name without its scale: `fig3` reads `ROOT/fig3_cpu`.
+    pub figure: &'static str,
+    pub parts: Vec<Part>,
+}
+
+const fn part(panel: &'static str, a: &'static str, b: &'static str, want: Want) -> Part {
+    Part { panel, a, b, want }
+}
+
+/// The rules of `docs/RESULTS.md` ("Decision rules"), in its words' order.
+pub fn claims() -> Vec<Claim> {
+    use Want::*;
+    let c1 = |baselines: [&'static str; 4]| -> Vec<Part> {
+        baselines.iter().map(|&b| part("lift", "DGN", b, BeatsOrMatches)).collect()
+    };
+    let demos = |m: &str, n: u32| -> &'static str {
+        match (m, n) {
+            ("DGN", 10) => "DGN, 10 demos",
+            ("DGN", 50) => "DGN, 50 demos",
+            ("DGN", _) => "DGN, 100 demos",
+            (_, 10) => "RLPD, 10 demos",
+            (_, 50) => "RLPD, 50 demos",
+            _ => "RLPD, 100 demos",
+        }
+    };
+    let widths = ["DGN (hidden 64)", "DGN (hidden 128)", "DGN (hidden 256)"];
+    vec![
+        Claim {
+            id: "C1",
+            text: "DGN matches or beats RLPD, IBRL, RFT and IQL (as the official code runs them)",
+            figure: "fig3",
+            parts: c1(["RLPD", "IBRL", "RFT", "IQL"]),
+        },
+        Claim {
+            id: "C1, remedied",
+            text: "C1 read again with the remedied RFT and IQL in place of the faithful ones",
+            figure: "fig3",
+            parts: c1([
+                "RLPD",
+                "IBRL",
+                "RFT (remedy: pretrained reference)",
+                "IQL (remedy: log σ ≥ −5)",
+            ]),
+        },
+        Claim {
+            id: "C2",
+            text: "IBRL ≥ DGN with a good BC policy; DGN > IBRL with an underfit BC policy and on \
+                   mh-worse data",
+            figure: "fig4",
+            parts: vec![
+                part("lift", "IBRL", "DGN (dropout)", BeatsOrMatches),
+                part("lift", "DGN (dropout)", "IBRL (underfit BC)", Beats),
+                part("lift, mh worse", "DGN (dropout)", "IBRL", Beats),
+            ],
+        },
+        Claim {
+            id: "C3",
+            text: "a global Σ explores worse than a state-conditioned one",
+            figure: "fig5",
+            parts: vec![part("lift", "DGN", "DGN (global Σ)", Beats)],
+        },
+        Claim {
+            id: "C4",
+            text: "more demos help both DGN and RLPD, and DGN leads at every size",
+            figure: "fig6",
+            parts: vec![
+                part("lift", demos("DGN", 100), demos("DGN", 10), Beats),
+                part("lift", demos("RLPD", 100), demos("RLPD", 10), Beats),
+                part("lift", demos("DGN", 10), demos("RLPD", 10), Beats),
+                part("lift", demos("DGN", 50), demos("RLPD", 50), Beats),
+                part("lift", demos("DGN", 100), demos("RLPD", 100), Beats),
+            ],
+        },
+        Claim {
+            id: "C5",
+            text: "DGN is insensitive to its covariance MLP's width and beats RLPD at each width",
+            figure: "fig7",
+            parts: vec![
+                part("lift", widths[0], widths[1], Matches),
+                part("lift", widths[0], widths[2], Matches),
+                part("lift", widths[1], widths[2], Matches),
+                part("lift", widths[0], "RLPD", Beats),
+                part("lift", widths[1], "RLPD", Beats),
+                part("lift", widths[2], "RLPD", Beats),
+            ],
+        },
+    ]
+}
+
+/// A claim's reading.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Verdict {
+    Supported,
+    NotSupported,
+    Inconclusive,
+    /// Curves short of [`SEEDS`] seeds at the budget, each with the count it has.
+    NotYetMeasured(Vec<(String, usize)>),
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Verdict::Supported => write!(f, "supported"),
+            Verdict::NotSupported => write!(f, "not supported"),
+            Verdict::Inconclusive => write!(f, "inconclusive at {SEEDS} seeds"),
+            Verdict::NotYetMeasured(short) => {
+                let list: Vec<String> =
+                    short.iter().map(|(c, n)| format!("{c}: {n} of {SEEDS}")).collect();
+                write!(f, "not yet measured (seeds at budget: {})", list.join("; "))
+            }
+        }
+    }
+}
+
+/// A claim read from its figure's runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    pub verdict: Verdict,
+    /// Per part, with both curves complete: its interval (`a − b`, fractions), and whether it
+    /// holds or is contradicted.
+    pub parts: Vec<(Part, Option<Welch>)>,
+    /// Per curve the claim names, in first-mention order: (panel, label, its seeds at budget).
+    pub curves: Vec<(String, String, Vec<SeedStats>)>,
+}
+
+/// Reads `claim` from `runs` (one figure's), counting only seeds that reach `budget`.
+pub fn read(claim: &Claim, runs: &[Run], budget: u64) -> Reading {
+    let mut curves: Vec<(String, String, Vec<SeedStats>)> = Vec::new();
+    for p in &claim.parts {
+        for label in [p.a, p.b] {
+            if !curves.iter().any(|(panel, l, _)| panel == p.panel && l == label) {
+                let seeds: Vec<SeedStats> = runs
+                    .iter()
+                    .filter(|r| r.task == p.panel && r.label == label)
+                    .filter_map(SeedStats::of)
+                    .filter(|s| s.last_step == budget)
+                    .collect();
+                curves.push((p.panel.to_string(), label.to_string(), seeds));
+            }
+        }
+    }
+    let areas = |panel: &str, label: &str| -> Vec<f64> {
+        let c = curves.iter().find(|(p, l, _)| p == panel && l == label);
+        c.map(|(_, _, s)| s.iter().map(|s| s.auc).collect()).unwrap_or_default()
+    };
+    let parts: Vec<(Part, Option<Welch>)> = claim
+        .parts
+        .iter()
+        .map(|p| (*p, Welch::of(&areas(p.panel, p.a), &areas(p.panel, p.b))))
+        .collect();
+    let short: Vec<(String, usize)> = curves
+        .iter()
+        .filter(|(_, _, s)| s.len() < SEEDS)
+        .map(|(panel, l, s)| (curve_name(panel, l), s.len()))
+        .collect();
+    // With every curve complete, every part has its interval.
+    let intervals: Option<Vec<(Want, Welch)>> =
+        parts.iter().map(|(p, w)| w.map(|w| (p.want, w))).collect();
+    let verdict = match intervals {
+        Some(ws) if short.is_empty() => {
+            if ws.iter().any(|(want, w)| want.contradicted(w)) {
+                Verdict::NotSupported
+            } else if ws.iter().all(|(want, w)| want.holds(w)) {
+                Verdict::Supported
+            } else {
+                Verdict::Inconclusive
+            }
+        }
+        _ => Verdict::NotYetMeasured(short),
+    };
+    Reading { verdict, parts, curves }
+}
+
+fn curve_name(panel: &str, label: &str) -> String {
+    if panel == "lift" {
+        label.to_string()
+    } else {
+        format!("{label} [{panel}]")
+    }
+}
+
+/// The claims table: one row per claim, from the sweeps `ROOT/<figure>_<scale>` (published with
+/// `scripts/sweep-publish`). A figure whose sweep is not there yet is "not yet measured".
+pub fn table(root: &Path, scale: &str, budget: u64) -> Result<String, String> {
+    let mut md = String::from(
+        "| claim | figure | verdict | comparisons: Δ area (pp) [Welch 95 %] | curves: area (%); \
+         first ≥ 80 % (steps) |\n|---|---|---|---|---|\n",
+    );
+    let mut loaded: std::collections::BTreeMap<&str, Vec<Run>> = Default::default();
+    for claim in claims() {
+        let dir = root.join(format!("{}_{scale}", claim.figure));
+        if !loaded.contains_key(claim.figure) {
+            let runs = match dir.join("manifest.json").is_file() {
+                true => load_runs(std::slice::from_ref(&dir), "eval.csv", "success_rate")?,
+                false => Vec::new(),
+            };
+            loaded.insert(claim.figure, runs);
+        }
+        let r = read(&claim, &loaded[claim.figure], budget);
+        let comparisons: Vec<String> = r
+            .parts
+            .iter()
+            .map(|(p, w)| {
+                let (a, b) = (curve_name(p.panel, p.a), curve_name(p.panel, p.b));
+                let interval = match w {
+                    Some(w) => format!(
+                        "{:+.1} [{:+.1}, {:+.1}]: {}",
+                        100.0 * w.diff,
+                        100.0 * w.lo,
+                        100.0 * w.hi,
+                        if p.want.holds(w) {
+                            "holds"
+                        } else if p.want.contradicted(w) {
+                            "contradicted"
+                        } else {
+                            "not resolved"
+                        }
+                    ),
+                    None => "–".into(),
+                };
+                format!("{a} {} {b}? {interval}", p.want.words())
+            })
+            .collect();
+        let curves: Vec<String> = r
+            .curves
+            .iter()
+            .map(|(panel, label, seeds)| {
+                let aucs: Vec<f64> = seeds.iter().map(|s| s.auc).collect();
+                let area = match aucs.len() {
+                    0 => "–".to_string(),
+                    1 => format!("{:.1}", 100.0 * aucs[0]),
+                    _ => {
+                        let (m, se) = mean_se(&aucs);
+                        format!("{:.1} ± {:.1}", 100.0 * m, 100.0 * se)
+                    }
+                };
+                format!(
+                    "{} (n={}): {area}; {}",
+                    curve_name(panel, label),
+                    seeds.len(),
+                    first_mean(seeds, budget)
+                )
+            })
+            .collect();
+        writeln!(
+            md,
+            "| {}: {} | {} (`{}`) | **{}** | {} | {} |",
+            claim.id,
+            claim.text,
+            claim.figure.replace("fig", "Fig. "),
+            dir.display(),
+            r.verdict,
+            comparisons.join("<br>"),
+            curves.join("<br>"),
+        )
+        .unwrap();
+    }
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A seed whose curve is flat at `area` over [0, 200], so its area is exactly `area`.
+    fn flat(panel: &str, label: &str, seed: u64, area: f64) -> Run {
+        Run {
+            task: panel.into(),
+            label: label.into(),
+            seed: Some(seed),
+            points: vec![(0, area), (100, area), (200, area)],
+        }
+    }
+
+    fn curve(panel: &str, label: &str, areas: [f64; 3]) -> Vec<Run> {
+        (0..3).map(|i| flat(panel, label, i as u64 + 1, areas[i])).collect()
+    }
+
+    fn c3() -> Claim {
+        claims().into_iter().find(|c| c.id == "C3").unwrap()
+    }
+
+    #[test]
+    fn each_rule_reads_supported_not_supported_or_inconclusive() {
+        let runs = |dgn: [f64; 3], global: [f64; 3]| {
+            [curve("lift", "DGN", dgn), curve("lift", "DGN (global Σ)", global)].concat()
+        };
+        let read3 = |dgn, global| read(&c3(), &runs(dgn, global), 200).verdict;
+        assert_eq!(read3([0.6, 0.62, 0.64], [0.2, 0.22, 0.24]), Verdict::Supported);
+        assert_eq!(read3([0.2, 0.22, 0.24], [0.6, 0.62, 0.64]), Verdict::NotSupported);
+        assert_eq!(read3([0.1, 0.5, 0.9], [0.2, 0.4, 0.6]), Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn a_match_needs_the_whole_interval_inside_15_points() {
+        let w = |lo: f64, hi: f64| Welch { diff: 0.5 * (lo + hi), lo, hi, df: 4.0 };
+        assert!(Want::Matches.holds(&w(-0.14, 0.149)));
+        assert!(
+            !Want::Matches.holds(&w(-0.16, 0.1)) && !Want::Matches.contradicted(&w(-0.16, 0.1))
+        );
+        assert!(
+            Want::Matches.contradicted(&w(0.01, 0.1)) && Want::Matches.contradicted(&w(-0.3, -0.2))
+        );
+        assert!(
+            Want::BeatsOrMatches.holds(&w(-0.1, 0.1)) && Want::BeatsOrMatches.holds(&w(0.2, 0.9))
+        );
+        assert!(!Want::BeatsOrMatches.holds(&w(-0.2, 0.1)));
+        assert!(Want::BeatsOrMatches.contradicted(&w(-0.2, -0.01)));
+        assert!(!Want::Beats.holds(&w(-0.1, 0.1)) && Want::Beats.holds(&w(0.001, 0.1)));
+    }
+
+    #[test]
+    fn a_curve_short_of_three_seeds_at_the_budget_blocks_the_verdict() {
+        let mut runs = [
+            curve("lift", "DGN", [0.6, 0.62, 0.64]),
+            curve("lift", "DGN (global Σ)", [0.2, 0.22, 0.24]),
+        ]
+        .concat();
+        // The third global seed stopped at step 100: it is not at the budget.
+        runs[5].points.pop();
+        let r = read(&c3(), &runs, 200);
+        assert_eq!(r.verdict, Verdict::NotYetMeasured(vec![("DGN (global Σ)".into(), 2)]));
+        // Its interval is still shown, from the 2 seeds it has.
+        assert!(r.parts[0].1.is_some());
+        assert_eq!(
+            r.verdict.to_string(),
+            "not yet measured (seeds at budget: DGN (global Σ): 2 of 3)"
+        );
+        let none = read(&c3(), &[], 200);
+        assert_eq!(
+            none.verdict,
+            Verdict::NotYetMeasured(vec![("DGN".into(), 0), ("DGN (global Σ)".into(), 0)])
+        );
+    }
+
+    /// C1 is supported only if DGN beats or matches every baseline; one baseline ahead of DGN
+    /// (resolved) makes it not supported whatever the others show.
+    #[test]
+    fn c1_needs_every_baseline_and_one_beating_dgn_decides_it() {
+        let c1 = claims().into_iter().find(|c| c.id == "C1").unwrap();
+        let good = [0.6, 0.62, 0.64];
+        let low = [0.1, 0.12, 0.14];
+        let base = |rft: [f64; 3], iql: [f64; 3]| {
+            [
+                curve("lift", "DGN", good),
+                curve("lift", "RLPD", low),
+                curve("lift", "IBRL", [0.59, 0.62, 0.65]),
+                curve("lift", "RFT", rft),
+                curve("lift", "IQL", iql),
+            ]
+            .concat()
+        };
+        assert_eq!(read(&c1, &base(low, low), 200).verdict, Verdict::Supported);
+        assert_eq!(read(&c1, &base([0.9, 0.92, 0.94], low), 200).verdict, Verdict::NotSupported);
+        assert_eq!(read(&c1, &base([0.1, 0.6, 0.9], low), 200).verdict, Verdict::Inconclusive);
+        // The remedied reading names other curves, absent here.
+        let c1r = claims().into_iter().find(|c| c.id == "C1, remedied").unwrap();
+        match read(&c1r, &base(low, low), 200).verdict {
+            Verdict::NotYetMeasured(short) => assert_eq!(short.len(), 2, "{short:?}"),
+            v => panic!("{v:?}"),
+        }
+    }
+
+    /// C2's first part points the other way: IBRL is the one that must beat or match DGN.
+    #[test]
+    fn c2_reads_each_part_in_its_own_direction() {
+        let c2 = claims().into_iter().find(|c| c.id == "C2").unwrap();
+        let (hi, lo) = ([0.8, 0.82, 0.84], [0.1, 0.12, 0.14]);
+        let runs = |ibrl: [f64; 3]| {
+            [
+                curve("lift", "DGN (dropout)", [0.5, 0.52, 0.54]),
+                curve("lift", "IBRL", ibrl),
+                curve("lift", "IBRL (underfit BC)", lo),
+                curve("lift, mh worse", "DGN (dropout)", hi),
+                curve("lift, mh worse", "IBRL", lo),
+            ]
+            .concat()
+        };
+        assert_eq!(read(&c2, &runs(hi), 200).verdict, Verdict::Supported);
+        assert_eq!(read(&c2, &runs(lo), 200).verdict, Verdict::NotSupported);
+    }
+
+    /// Every curve a rule names is a label its figure spec gives, in the panel it names: a
+    /// renamed label in a spec would otherwise leave its claim "not yet measured" for ever.
+    #[test]
+    fn every_curve_a_rule_names_is_in_its_figure_spec() {
+        for claim in claims() {
+            let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("experiments/{}_cpu.toml", claim.figure));
+            let spec = crate::sweep::spec::Spec::load(&path).unwrap();
+            let planned = spec.expand(&crate::sweep::spec::spec_dir(&path), &[]).unwrap();
+            for p in &claim.parts {
+                for label in [p.a, p.b] {
+                    let seeds: Vec<u64> = planned
+                        .iter()
+                        .filter(|r| r.panel == p.panel && r.label == label)
+                        .map(|r| r.seed)
+                        .collect();
+                    assert_eq!(seeds, [1, 2, 3], "{} names {label:?} in {:?}", claim.id, p.panel);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_table_has_a_row_per_claim_and_reads_missing_sweeps_as_not_measured() {
+        let dir = std::env::temp_dir().join(format!("dgn-claims-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let md = table(&dir, "cpu", 30000).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(md.lines().count(), 2 + claims().len(), "{md}");
+        assert_eq!(md.matches("**not yet measured (seeds at budget: ").count(), claims().len());
+        assert!(md.contains("| C5: DGN is insensitive"), "{md}");
+    }
+}
