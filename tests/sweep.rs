@@ -184,6 +184,53 @@ fn bad_sweep_inputs_are_clear_errors() {
     fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Several specs share one queue: Fig. 3 and Fig. 5 name the same store run, and
+/// `dgn sweep A B --jobs 2` trains it once, for both sweeps, beside B's own run.
+#[test]
+fn several_specs_share_one_queue_and_a_shared_run_trains_once() {
+    let dir = scratch("multi");
+    let store = TINY.replace("seeds = [1, 2]", "seeds = [1]\nstore = \"../store\"");
+    let a = dir.join("a.toml");
+    let b = dir.join("b.toml");
+    fs::write(&a, store.replace("name = \"tiny\"", "name = \"a\"").replace("\"rlpd\"", ""))
+        .unwrap();
+    fs::write(&b, store.replace("name = \"tiny\"", "name = \"b\"")).unwrap();
+    let root = dir.join("sweeps");
+    let (code, stdout, err) =
+        dgn(&["sweep", s(&a), s(&b), "--local", "--jobs", "2", "--root", s(&root)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("sweep a: 1 runs") && err.contains("sweep b: 2 runs"), "{err}");
+    assert_eq!(err.matches("start  ../store/lift/dgn-").count(), 1, "{err}");
+    assert_eq!(err.matches("start  ../store/lift/rlpd-").count(), 1, "{err}");
+    assert!(stdout.contains("1 runs: 1 done") && stdout.contains("2 runs: 2 done"), "{stdout}");
+    let dgn_run: Vec<PathBuf> = fs::read_dir(root.join("store/lift"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("dgn-"))
+        .collect();
+    assert_eq!(dgn_run.len(), 1, "{dgn_run:?}");
+    let provenance = fs::read_to_string(dgn_run[0].join("seed1/provenance.jsonl")).unwrap();
+    assert_eq!(provenance.lines().count(), 1, "one attempt: {provenance}");
+    assert!(provenance.contains("\"sweep\":\"a\""), "the first spec that names it: {provenance}");
+    for (name, n) in [("a", 1), ("b", 2)] {
+        let (code, table, err) = dgn(&["sweep", "status", s(&root.join(name))]);
+        assert_eq!(code, 0, "{err}");
+        assert!(table.contains(&format!("{n} runs: {n} done")), "{table}");
+    }
+    // Both again: nothing to run.
+    let (code, _, err) = dgn(&["sweep", s(&a), s(&b), "--local", "--root", s(&root)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("start  "), "{err}");
+    // One directory cannot hold two sweeps, and Slurm takes one spec per submission.
+    let (code, _, err) = dgn(&["sweep", s(&a), s(&b), "--out", s(&root)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--out names one sweep directory"), "{err}");
+    let (code, _, err) = dgn(&["sweep", s(&a), s(&b), "--slurm", "--no-wait"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("several specs run with --local only"), "{err}");
+    fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Whether a Slurm cluster answers; CI starts one (`scripts/slurm-local start`) and sets
 /// `DGN_REQUIRE_SLURM=1`, so there a missing cluster fails instead of skipping.
 fn slurm_up() -> bool {

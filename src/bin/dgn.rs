@@ -329,12 +329,16 @@ struct TrainArgs {
 struct SweepArgs {
     #[command(subcommand)]
     cmd: Option<SweepCmd>,
-    /// The sweep spec (see experiments/README.md).
+    /// The sweep spec (see experiments/README.md). Several specs (--local) share one queue in
+    /// the order given, and a run two of them name (a shared store's run) trains once.
     #[arg(required = true)]
-    spec: Option<PathBuf>,
-    /// The sweep directory (default sweeps/<spec name>).
-    #[arg(long)]
+    spec: Vec<PathBuf>,
+    /// The sweep directory (default sweeps/<spec name>); one spec only.
+    #[arg(long, conflicts_with = "root")]
     out: Option<PathBuf>,
+    /// Each spec's sweep directory is ROOT/<spec name> (default sweeps).
+    #[arg(long)]
+    root: Option<PathBuf>,
     /// Any config field for every run, after the spec's: --set steps=15000 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -431,10 +435,13 @@ fn sweep(a: SweepArgs) -> CliResult {
         }
         None => {}
     }
-    let spec = a.spec.as_deref().ok_or("a sweep spec is required")?;
+    if a.spec.is_empty() {
+        return Err("a sweep spec is required".into());
+    }
+    let place = sweep::Place { out: a.out.as_deref(), root: a.root.as_deref() };
     let extra = parse_sets(&a.set)?;
     if a.dry_run {
-        print!("{}", sweep::dry_run(spec, a.out.as_deref(), &extra)?);
+        print!("{}", sweep::dry_run(&a.spec, place, &extra)?);
         return Ok(());
     }
     let exec = if a.slurm {
@@ -456,7 +463,7 @@ fn sweep(a: SweepArgs) -> CliResult {
     } else {
         sweep::Executor::Local { jobs: a.jobs, threads: a.threads }
     };
-    Ok(sweep::sweep(spec, a.out.as_deref(), &extra, exec)?)
+    Ok(sweep::sweep(&a.spec, place, &extra, exec)?)
 }
 
 fn train(a: TrainArgs) -> CliResult {

@@ -16,31 +16,40 @@ const REPORT_EVERY: Duration = Duration::from_secs(60);
 /// How often the bars are brought up to date from the run directories.
 const REDRAW_EVERY: Duration = Duration::from_secs(2);
 
-/// Runs `todo` (manifest indices) with `jobs` children of `threads` threads each. Returns the
-/// runs that failed.
+/// One run to start: run `index` of the manifest of sweep `sweep` (an index into the sweeps).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Job {
+    pub sweep: usize,
+    pub index: usize,
+}
+
+/// Runs `todo` in order, over one or several sweeps (`dgn sweep A.toml B.toml`: one queue, so
+/// no core idles at the end of A while B waits), with `jobs` children of `threads` threads each.
+/// Returns the runs that failed.
 pub fn run(
-    sweep_dir: &Path,
-    manifest: &Manifest,
-    todo: &[usize],
+    sweeps: &[(std::path::PathBuf, Manifest)],
+    todo: &[Job],
     jobs: usize,
     threads: usize,
 ) -> Result<Vec<String>, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find the dgn binary: {e}"))?;
-    let mut queue = todo.iter().copied();
+    let at = |j: Job| (sweeps[j.sweep].0.as_path(), &sweeps[j.sweep].1.runs[j.index]);
+    let mut queue = todo.iter().copied().enumerate();
+    // (position in `todo`, the child, when it started)
     let mut running: Vec<(usize, Child, Instant)> = Vec::new();
     let (mut finished, mut failed) = (0, Vec::new());
     let mut progress = Progress::new(todo.len(), std::io::stderr().is_terminal());
     loop {
         while running.len() < jobs {
-            let Some(i) = queue.next() else { break };
-            let run = &manifest.runs[i];
-            let child = spawn(&exe, sweep_dir, i, threads, &sweep_dir.join(&run.dir))?;
+            let Some((pos, job)) = queue.next() else { break };
+            let (sweep_dir, run) = at(job);
+            let child = spawn(&exe, sweep_dir, job.index, threads, &sweep_dir.join(&run.dir))?;
             progress.line(&format!(
                 "start  {}  ({} threads, log {}/sweep.log)",
                 run.dir, threads, run.dir
             ));
-            progress.started(i, run);
-            running.push((i, child, Instant::now()));
+            progress.started(pos, run);
+            running.push((pos, child, Instant::now()));
         }
         if running.is_empty() {
             break;
@@ -53,16 +62,17 @@ pub fn run(
                 k += 1;
                 continue;
             };
-            let (i, _, started) = running.remove(k);
-            progress.finished(i);
+            let (pos, _, started) = running.remove(k);
+            progress.finished(pos);
             finished += 1;
-            let dir = &manifest.runs[i].dir;
+            let (sweep_dir, run) = at(todo[pos]);
+            let dir = &run.dir;
             let took = crate::progress::clock(started.elapsed());
             if status.success() {
                 progress.line(&format!(
                     "done   {dir}  [{finished}/{}] in {took}{}",
                     todo.len(),
-                    last_eval(sweep_dir, &manifest.runs[i])
+                    last_eval(sweep_dir, run)
                 ));
             } else {
                 progress.line(&format!(
@@ -70,10 +80,12 @@ pub fn run(
                     todo.len(),
                     sweep_dir.join(dir).display()
                 ));
-                failed.push(dir.clone());
+                failed.push(sweep_dir.join(dir).display().to_string());
             }
         }
-        progress.tick(sweep_dir, manifest, &running);
+        let live: Vec<(&Path, &PlannedRun)> =
+            running.iter().map(|(pos, _, _)| at(todo[*pos])).collect();
+        progress.tick(&running.iter().map(|r| r.0).collect::<Vec<_>>(), &live);
     }
     progress.close();
     Ok(failed)
@@ -139,12 +151,13 @@ impl Progress {
         }
     }
 
-    fn tick(&mut self, sweep_dir: &Path, manifest: &Manifest, running: &[(usize, Child, Instant)]) {
+    /// `ids[k]` is the id [`Progress::started`] got for the run `live[k]` (its sweep, its run).
+    fn tick(&mut self, ids: &[usize], live: &[(&Path, &PlannedRun)]) {
         match self {
             Progress::Lines { last } => {
-                if last.elapsed() >= REPORT_EVERY && !running.is_empty() {
+                if last.elapsed() >= REPORT_EVERY && !live.is_empty() {
                     *last = Instant::now();
-                    report(sweep_dir, manifest, running);
+                    report(live);
                 }
             }
             Progress::Bars { runs, last, .. } => {
@@ -152,8 +165,9 @@ impl Progress {
                     return;
                 }
                 *last = Instant::now();
-                for (i, bar) in runs.iter() {
-                    let run = &manifest.runs[*i];
+                for (id, bar) in runs.iter() {
+                    let Some(k) = ids.iter().position(|i| i == id) else { continue };
+                    let (sweep_dir, run) = live[k];
                     let Ok(r) = status::run_status(sweep_dir, run) else { continue };
                     bar.set_length(r.budget);
                     bar.set_position(r.step.unwrap_or(0));
@@ -227,11 +241,11 @@ fn spawn(
 }
 
 /// One line with each running run's step and last evaluation.
-fn report(sweep_dir: &Path, manifest: &Manifest, running: &[(usize, Child, Instant)]) {
-    let parts: Vec<String> = running
+fn report(live: &[(&Path, &PlannedRun)]) {
+    let parts: Vec<String> = live
         .iter()
-        .filter_map(|(i, _, _)| {
-            let r = status::run_status(sweep_dir, &manifest.runs[*i]).ok()?;
+        .filter_map(|(sweep_dir, run)| {
+            let r = status::run_status(sweep_dir, run).ok()?;
             let step = r.step.map(|s| s.to_string()).unwrap_or("-".into());
             let eval = r
                 .last_eval

@@ -399,55 +399,89 @@ pub enum Executor {
     Slurm(slurm::SlurmOptions),
 }
 
-/// `dgn sweep SPEC`: plan, make the datasets, run what is unfinished, print the status.
+/// `dgn sweep SPEC…`: plan each spec, make the datasets, run what is unfinished, print the
+/// status. Several specs (`--local` only) share one queue in the order given, and a run two of
+/// them name (a shared store's run) is started once.
 pub fn sweep(
-    spec_path: &Path,
-    out: Option<&Path>,
+    specs: &[PathBuf],
+    place: Place<'_>,
     extra: &[(String, String)],
     exec: Executor,
 ) -> Result<(), String> {
-    let spec = Spec::load(spec_path)?;
-    let sweep_dir = default_dir(&spec, out);
-    let manifest = plan(&spec, spec_path, &sweep_dir, extra)?;
-    let todo = todo(&sweep_dir, &manifest);
-    let skipped = manifest.runs.len() - todo.len();
-    eprintln!(
-        "sweep {}: {} runs in {} ({} to run, {skipped} done or running elsewhere)",
-        manifest.name,
-        manifest.runs.len(),
-        sweep_dir.display(),
-        todo.len()
-    );
-    if todo.is_empty() {
-        print!("{}", status::table(&status::collect(&sweep_dir)?));
-        return Ok(());
+    if specs.len() > 1 && place.out.is_some() {
+        return Err("--out names one sweep directory: with several specs, each goes to \
+                    sweeps/<its name>; use --root DIR for DIR/<its name>"
+            .into());
     }
-    prepare_datasets(&sweep_dir, &manifest)?;
-    check_demos(&sweep_dir, &manifest, &todo)?;
+    if specs.len() > 1 && matches!(exec, Executor::Slurm(_)) {
+        return Err("several specs run with --local only: submit each spec with its own \
+                    `dgn sweep SPEC --slurm`"
+            .into());
+    }
+    let mut sweeps: Vec<(PathBuf, Manifest)> = Vec::new();
+    let mut jobs: Vec<local::Job> = Vec::new();
+    let mut queued = std::collections::BTreeSet::new();
+    for spec_path in specs {
+        let spec = Spec::load(spec_path)?;
+        let sweep_dir = place.dir(&spec);
+        let manifest = plan(&spec, spec_path, &sweep_dir, extra)?;
+        let todo = todo(&sweep_dir, &manifest);
+        eprintln!(
+            "sweep {}: {} runs in {} ({} to run, {} done or running elsewhere)",
+            manifest.name,
+            manifest.runs.len(),
+            sweep_dir.display(),
+            todo.len(),
+            manifest.runs.len() - todo.len()
+        );
+        if !todo.is_empty() {
+            prepare_datasets(&sweep_dir, &manifest)?;
+            check_demos(&sweep_dir, &manifest, &todo)?;
+        }
+        for index in todo {
+            // A store's run is one directory whichever sweep names it.
+            if queued.insert(lexical(&sweep_dir.join(&manifest.runs[index].dir))) {
+                jobs.push(local::Job { sweep: sweeps.len(), index });
+            }
+        }
+        sweeps.push((sweep_dir, manifest));
+    }
+    let print_status = |sweeps: &[(PathBuf, Manifest)]| -> Result<(), String> {
+        for (dir, _) in sweeps {
+            print!("{}", status::table(&status::collect(dir)?));
+        }
+        Ok(())
+    };
+    if jobs.is_empty() {
+        return print_status(&sweeps);
+    }
     match exec {
-        Executor::Local { jobs, threads } => {
-            let jobs = jobs.max(1);
+        Executor::Local { jobs: n, threads } => {
+            let n = n.max(1);
             let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-            let threads = if threads > 0 { threads } else { (cores / jobs).max(1) };
-            let failed = local::run(&sweep_dir, &manifest, &todo, jobs, threads)?;
-            print!("{}", status::table(&status::collect(&sweep_dir)?));
+            let threads = if threads > 0 { threads } else { (cores / n).max(1) };
+            let failed = local::run(&sweeps, &jobs, n, threads)?;
+            print_status(&sweeps)?;
             if !failed.is_empty() {
                 return Err(format!(
                     "{} of {} runs failed: {}",
                     failed.len(),
-                    todo.len(),
+                    jobs.len(),
                     failed.join(", ")
                 ));
             }
         }
         Executor::Slurm(mut o) => {
+            let (sweep_dir, manifest) = &sweeps[0];
+            let spec = Spec::load(&specs[0])?;
+            let todo: Vec<usize> = jobs.iter().map(|j| j.index).collect();
             o.spec = merge_slurm(&spec.slurm, &o.spec);
-            let job = slurm::submit(&sweep_dir, &manifest.name, &todo, &o)?;
+            let job = slurm::submit(sweep_dir, &manifest.name, &todo, &o)?;
             if o.no_wait {
                 println!("{job}");
                 return Ok(());
             }
-            let rows = status::collect(&sweep_dir)?;
+            let rows = status::collect(sweep_dir)?;
             print!("{}", status::table(&rows));
             let bad: Vec<&str> = todo
                 .iter()
@@ -469,9 +503,39 @@ pub fn sweep(
     Ok(())
 }
 
-/// `out`, else `sweeps/<spec name>`.
-fn default_dir(spec: &Spec, out: Option<&Path>) -> PathBuf {
-    out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("sweeps").join(&spec.name))
+/// `path` made absolute with its `.` and `..` taken out by name (no file-system look-up: the
+/// run directory may not exist yet), so two sweeps' spellings of one store run compare equal.
+fn lexical(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Where a spec's sweep directory goes: `out` (one spec only), else `<root>/<spec name>`,
+/// `root` defaulting to `sweeps`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Place<'a> {
+    pub out: Option<&'a Path>,
+    pub root: Option<&'a Path>,
+}
+
+impl Place<'_> {
+    fn dir(&self, spec: &Spec) -> PathBuf {
+        match self.out {
+            Some(out) => out.to_path_buf(),
+            None => self.root.unwrap_or(Path::new("sweeps")).join(&spec.name),
+        }
+    }
 }
 
 /// The flags' values where given, else the spec's.
@@ -488,19 +552,22 @@ fn merge_slurm(spec: &spec::SlurmSpec, flags: &spec::SlurmSpec) -> spec::SlurmSp
 
 /// `dgn sweep SPEC --dry-run`: the runs a spec expands to, without writing anything.
 pub fn dry_run(
-    spec_path: &Path,
-    out: Option<&Path>,
+    specs: &[PathBuf],
+    place: Place<'_>,
     extra: &[(String, String)],
 ) -> Result<String, String> {
-    let spec = Spec::load(spec_path)?;
-    let sweep_dir = default_dir(&spec, out);
-    let runs = spec
-        .expand(&spec::spec_dir(spec_path), extra)
-        .map_err(|e| format!("{}: {e}", spec_path.display()))?;
-    let mut s = format!("{} runs into {}\n", runs.len(), sweep_dir.display());
-    for r in &runs {
-        let keys: Vec<String> = r.overrides.iter().map(|(k, v)| format!("{k}={v}")).collect();
-        s += &format!("{}  [{}]  {}\n", r.dir, r.label, keys.join(" "));
+    let mut s = String::new();
+    for spec_path in specs {
+        let spec = Spec::load(spec_path)?;
+        let sweep_dir = place.dir(&spec);
+        let runs = spec
+            .expand(&spec::spec_dir(spec_path), extra)
+            .map_err(|e| format!("{}: {e}", spec_path.display()))?;
+        s += &format!("{} runs into {}\n", runs.len(), sweep_dir.display());
+        for r in &runs {
+            let keys: Vec<String> = r.overrides.iter().map(|(k, v)| format!("{k}={v}")).collect();
+            s += &format!("{}  [{}]  {}\n", r.dir, r.label, keys.join(" "));
+        }
     }
     Ok(s)
 }
