@@ -2,11 +2,8 @@
 """Writes configs/<task>_{ibrl,rft,iql,bc}[_cpu].toml and configs/variants/ from the official
 per-task values of the DGN fork (release/cfgs/robomimic_rl/*_state_{ibrl,rft}.yaml,
 release/cfgs/robomimic_bc/*_state.yaml, iql_configs/*.yaml). The configs are committed; this
-script only documents where each number comes from. No dependencies.
-
-Out of date: issue 23's fixes were made in the committed files by hand (lift_iql's eval_every =
-5000, ToolHang's BC eval length and its IQL comment), so this script no longer reproduces
-lift_iql.toml and the tool_hang_{bc,ibrl,iql} files. The committed files are the reference."""
+script only documents where each number comes from, and reproduces the committed files byte for
+byte (`python3 tools/gen_baseline_configs.py && git diff --exit-code configs`). No dependencies."""
 import os
 
 TASKS = {
@@ -21,8 +18,10 @@ IBRL = {"lift": (50, 1_400_000, 50_000), "can": (10, 200_000, 10_000),
         "square": (50, 300_000, 10_000), "tool_hang": (50, 1_400_000, 50_000)}
 # §2.10: rft demos / steps (log_per_step 10 000, the common YAML value)
 RFT = {"lift": (10, 200_000), "can": (10, 200_000), "square": (50, 300_000), "tool_hang": (50, 300_000)}
-# §4: iql demos / steps / log_per_step; ToolHang has no official IQL config (Square's values)
-IQL = {"lift": (10, 200_000, 10_000), "can": (50, 550_000, 5_000),
+# §4: iql demos / steps / log_per_step; ToolHang has no official IQL config (Square's values).
+# Lift's 5000 is the offline phase's evaluation interval (train_iql.py:540-545), not its yaml's
+# log_per_step of 10 000 (issue 23).
+IQL = {"lift": (10, 200_000, 5_000), "can": (50, 550_000, 5_000),
        "square": (50, 550_000, 12_500), "tool_hang": (50, 550_000, 12_500)}
 # §3: BC num_data / num_epoch
 BC = {"lift": (10, 10), "can": (10, 10), "square": (50, 20), "tool_hang": (200, 30)}
@@ -38,12 +37,24 @@ HEAD = {
            "# state configs run it (rft.reference = \"init\"; see dgn-core/src/rft.rs).",
     "iql": "IQL (25k offline updates on the demos, then one update per env step online) on {task},\n"
            "# with the official values (iql_configs/{task}.yaml, README β = 3, expectile 0.8).",
+    "iql_tool_hang": "IQL (25k offline updates on the demos, then one update per env step online) on "
+                     "{task},\n# with the official values: there is no iql_configs/tool_hang.yaml, so "
+                     "these are Square's (iql_configs/square.yaml), with README β = 3, expectile 0.8.",
     "bc": "Behaviour cloning on {task} with the DGN fork's values (release/cfgs/robomimic_bc/\n"
           "# {task}_state.yaml): `steps` is informational (epochs × epoch_len).",
 }
 CPU_NOTE = ("# The `cpu` variant of {stem}.toml: 3x256 nets instead of 3x1024 (NetsConfig::cpu\n"
             "# explains the choice), a shorter budget, denser evaluation on 50 episodes. Everything\n"
             "# else is the official value.\n")
+
+
+def bc_section(task, epochs, demos):
+    kv = {"epochs": epochs}
+    if task == "tool_hang":
+        # bc/dataset.py:26,186 evaluates at eval_episode_len: 300, and 900 in ToolHang's yaml.
+        kv["eval_horizon"] = "900  # eval_episode_len (ToolHang's BC yaml; 300 elsewhere)"
+    kv["num_demos"] = demos
+    return kv
 
 
 def body(task, algo, cpu):
@@ -57,7 +68,7 @@ def body(task, algo, cpu):
         lines.update(steps=steps, eval_every=log, eval_episodes=50, warmup_episodes=warm)
         lines["actor_dropout"] = "0.5"
         sections.append(("td3", {"mix_rate": "1.0"}))
-        sections.append(("bc", {"epochs": bc_epochs, "num_demos": bc_demos}))
+        sections.append(("bc", bc_section(task, bc_epochs, bc_demos)))
     elif algo == "rft":
         demos, steps = RFT[task]
         lines.update(steps=steps, eval_every=10_000, eval_episodes=50, warmup_episodes=warm)
@@ -65,10 +76,13 @@ def body(task, algo, cpu):
     elif algo == "iql":
         demos, steps, log = IQL[task]
         lines.update(steps=steps, eval_every=log, eval_episodes=100, warmup_episodes=0)
+        if task == "lift" and not cpu:
+            lines["eval_every"] = ("5000   # as the offline phase evaluates, every 5000 updates "
+                                   "(train_iql.py:540-545)")
     else:  # bc
         demos, epochs = BC[task]
         lines.update(steps=epochs * 10_000, eval_every=10_000, eval_episodes=50, warmup_episodes=0)
-        sections.append(("bc", {"epochs": epochs, "num_demos": demos}))
+        sections.append(("bc", bc_section(task, epochs, demos)))
     if cpu:
         if algo != "bc":
             lines["steps"] = min(int(lines["steps"]), cpu_steps)
@@ -97,7 +111,8 @@ def main():
         for algo in ["ibrl", "rft", "iql", "bc"]:
             for cpu in [False, True]:
                 stem = f"{task}_{algo}"
-                head = "# " + HEAD[algo].format(task=task) + "\n"
+                key = "iql_tool_hang" if (algo, task) == ("iql", "tool_hang") else algo
+                head = "# " + HEAD[key].format(task=task) + "\n"
                 if cpu:
                     head = CPU_NOTE.format(stem=stem)
                 path = os.path.join(root, stem + ("_cpu" if cpu else "") + ".toml")
