@@ -690,29 +690,38 @@ impl VecEnv {
 
     /// Resets env `i` with seed `seeds[i]`, in parallel.
     pub fn reset(&mut self, seeds: &[u64]) -> SimResult<Vec<Obs>> {
-        assert_eq!(seeds.len(), self.envs.len(), "one seed per env");
-        std::thread::scope(|s| {
-            let handles: Vec<_> = self
-                .envs
-                .iter_mut()
-                .zip(seeds)
-                .map(|(e, &seed)| s.spawn(move || e.reset(seed)))
-                .collect();
-            handles.into_iter().map(|h| h.join().expect("env thread panicked")).collect()
-        })
+        self.check_count("seeds (one per env)", seeds.len())?;
+        parallel(&mut self.envs, seeds, |e, &seed| e.reset(seed))
     }
 
     /// Steps env `i` with `actions[i]`, in parallel.
     pub fn step(&mut self, actions: &[Vec<f64>]) -> SimResult<Vec<StepOutput>> {
-        assert_eq!(actions.len(), self.envs.len(), "one action per env");
-        std::thread::scope(|s| {
-            let handles: Vec<_> = self
-                .envs
-                .iter_mut()
-                .zip(actions)
-                .map(|(e, a)| s.spawn(move || e.step(a)))
-                .collect();
-            handles.into_iter().map(|h| h.join().expect("env thread panicked")).collect()
-        })
+        self.check_count("actions (one per env)", actions.len())?;
+        parallel(&mut self.envs, actions, |e, a| e.step(a))
     }
+
+    fn check_count(&self, what: &'static str, got: usize) -> SimResult<()> {
+        match got == self.envs.len() {
+            true => Ok(()),
+            false => Err(SimError::Length { what, expected: self.envs.len(), got }),
+        }
+    }
+}
+
+/// `f(envs[i], inputs[i])` on one scoped thread per env, results in env order. A panic in an
+/// env thread is re-raised here (it is a bug in this crate, not bad input).
+fn parallel<I: Sync, T: Send>(
+    envs: &mut [RobosuiteEnv],
+    inputs: &[I],
+    f: impl Fn(&mut RobosuiteEnv, &I) -> SimResult<T> + Sync,
+) -> SimResult<Vec<T>> {
+    std::thread::scope(|s| {
+        let f = &f;
+        let handles: Vec<_> =
+            envs.iter_mut().zip(inputs).map(|(e, x)| s.spawn(move || f(e, x))).collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    })
 }

@@ -147,6 +147,11 @@ fn vec_env_shares_one_model_and_matches_single_envs() {
     }
     assert_eq!(v.envs()[1].state(), single.state());
     assert_ne!(v.envs()[0].state(), single.state());
+    // A count that is not one per env is an error naming both counts, not a panic.
+    let e = v.step(&actions[..2]).unwrap_err().to_string();
+    assert_eq!(e, "actions (one per env): expected length 3, got 2");
+    let e = v.reset(&[1, 2, 3, 4]).unwrap_err().to_string();
+    assert_eq!(e, "seeds (one per env): expected length 3, got 4");
 }
 
 #[test]
