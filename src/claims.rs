@@ -195,6 +195,9 @@ pub struct Reading {
     pub parts: Vec<(Part, Option<Welch>)>,
     /// Per curve the claim names, in first-mention order: (panel, label, its seeds at budget).
     pub curves: Vec<(String, String, Vec<SeedStats>)>,
+    /// The curves short of [`SEEDS`] seeds at the budget, with the count each has. A claim can
+    /// be *not supported* with some still short, when complete curves already decide it.
+    pub short: Vec<(String, usize)>,
 }
 
 /// Reads `claim` from `runs` (one figure's), counting only seeds that reach `budget`.
@@ -227,10 +230,21 @@ pub fn read(claim: &Claim, runs: &[Run], budget: u64) -> Reading {
         .filter(|(_, _, s)| s.len() < SEEDS)
         .map(|(panel, l, s)| (curve_name(panel, l), s.len()))
         .collect();
+    let complete = |panel: &str, label: &str| {
+        curves.iter().any(|(p, l, s)| p == panel && l == label && s.len() >= SEEDS)
+    };
+    // A part resolved against the claim between two complete curves decides it: no run still
+    // to come can change "any part contradicted".
+    let decided = parts.iter().any(|(p, w)| {
+        complete(p.panel, p.a)
+            && complete(p.panel, p.b)
+            && w.is_some_and(|w| p.want.contradicted(&w))
+    });
     // With every curve complete, every part has its interval.
     let intervals: Option<Vec<(Want, Welch)>> =
         parts.iter().map(|(p, w)| w.map(|w| (p.want, w))).collect();
     let verdict = match intervals {
+        _ if decided => Verdict::NotSupported,
         Some(ws) if short.is_empty() => {
             if ws.iter().any(|(want, w)| want.contradicted(w)) {
                 Verdict::NotSupported
@@ -240,9 +254,9 @@ pub fn read(claim: &Claim, runs: &[Run], budget: u64) -> Reading {
                 Verdict::Inconclusive
             }
         }
-        _ => Verdict::NotYetMeasured(short),
+        _ => Verdict::NotYetMeasured(short.clone()),
     };
-    Reading { verdict, parts, curves }
+    Reading { verdict, parts, curves, short }
 }
 
 fn curve_name(panel: &str, label: &str) -> String {
@@ -323,7 +337,18 @@ pub fn table(root: &Path, scale: &str, budget: u64) -> Result<String, String> {
             claim.text,
             claim.figure.replace("fig", "Fig. "),
             dir.display(),
-            r.verdict,
+            match (&r.verdict, r.short.is_empty()) {
+                (Verdict::NotSupported, false) => format!(
+                    "{} (decided by complete curves; still short, which cannot change it: {})",
+                    r.verdict,
+                    r.short
+                        .iter()
+                        .map(|(c, n)| format!("{c} {n} of {SEEDS}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                _ => r.verdict.to_string(),
+            },
             comparisons.join("<br>"),
             curves.join("<br>"),
         )
@@ -433,6 +458,38 @@ mod tests {
             Verdict::NotYetMeasured(short) => assert_eq!(short.len(), 2, "{short:?}"),
             v => panic!("{v:?}"),
         }
+    }
+
+    /// A part contradicted between two complete curves decides the claim while other curves are
+    /// still short: the runs to come cannot undo "any part contradicted". A part that would only
+    /// hold does not decide it.
+    #[test]
+    fn complete_curves_that_contradict_a_claim_decide_it_early() {
+        let c1 = claims().into_iter().find(|c| c.id == "C1").unwrap();
+        let mut runs = [
+            curve("lift", "DGN", [0.1, 0.12, 0.14]),
+            curve("lift", "RLPD", [0.0, 0.01, 0.02]),
+            curve("lift", "IBRL", [0.6, 0.62, 0.64]),
+            curve("lift", "RFT", [0.0, 0.01, 0.02]),
+        ]
+        .concat();
+        runs.push(flat("lift", "IQL", 1, 0.0));
+        let r = read(&c1, &runs, 200);
+        assert_eq!(r.verdict, Verdict::NotSupported);
+        assert_eq!(r.short, [("IQL".to_string(), 1)]);
+        // IBRL two seeds short: it no longer decides anything.
+        runs.retain(|r| !(r.label == "IBRL" && r.seed == Some(3)));
+        let r = read(&c1, &runs, 200);
+        assert_eq!(r.verdict, Verdict::NotYetMeasured(vec![("IBRL".into(), 2), ("IQL".into(), 1)]));
+        // Every part that can be read holds, but IQL is short: no early verdict.
+        let good = [
+            curve("lift", "DGN", [0.6, 0.62, 0.64]),
+            curve("lift", "RLPD", [0.0, 0.01, 0.02]),
+            curve("lift", "IBRL", [0.0, 0.01, 0.02]),
+            curve("lift", "RFT", [0.0, 0.01, 0.02]),
+        ]
+        .concat();
+        assert_eq!(read(&c1, &good, 200).verdict, Verdict::NotYetMeasured(vec![("IQL".into(), 0)]));
     }
 
     /// C2's first part points the other way: IBRL is the one that must beat or match DGN.
