@@ -175,6 +175,20 @@ fn check_existing(sweep_dir: &Path, run: &PlannedRun) -> Result<(), String> {
     if run.key.is_some() || run.dataset.is_some() {
         diff.retain(|(k, _, _)| k != "demos.path");
     }
+    // A store's key names the widths the nets get, so Fig. 7's explicit `cov_hidden = 128`
+    // and Fig. 3's `cov_hidden = 0` (the preset's 128) are one run: compare widths, not the
+    // spelling (spec::run_key).
+    if run.key.is_some() && diff.iter().any(|(k, _, _)| k == "hidden" || k == "cov_hidden") {
+        let widths = |t: toml::Table| {
+            crate::train::RunConfig::from_table(t).ok().map(|c| {
+                let n = c.train.nets(1, 1);
+                (n.actor.hidden, n.critic.hidden, n.bc.hidden, n.cov.hidden)
+            })
+        };
+        if widths(have).is_some_and(|w| Some(w) == widths(want)) {
+            diff.retain(|(k, _, _)| k != "hidden" && k != "cov_hidden");
+        }
+    }
     if diff.is_empty() {
         return Ok(());
     }

@@ -549,3 +549,50 @@ fn provenance_records_the_commit_the_cpu_and_the_gemm_kernels() {
     assert_eq!((lines[0]["threads"].as_u64(), lines[1]["threads"].as_u64()), (Some(2), Some(1)));
     fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The finished campaign runs committed under `docs/sweeps/store_cpu` are keyed by their
+/// resolved configs. A config field added without keeping old keys (a new field must be
+/// skipped while unset, as `stop_at_success` is), or a changed default, would re-key them: the
+/// figure specs would then plan fresh directories and silently train every run again. So every
+/// committed run must still be one the figure specs plan, with the config they give it.
+#[test]
+fn the_committed_campaign_runs_are_still_the_ones_the_figure_specs_plan() {
+    let docs = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/sweeps");
+    // Every spec that plans a directory: Fig. 3's DGN is Fig. 7's `cov_hidden = 128` too.
+    let mut planned = std::collections::BTreeMap::<String, Vec<(&str, PlannedRun)>>::new();
+    for stem in ["fig3_cpu", "fig4_cpu", "fig5_cpu", "fig6_cpu", "fig7_cpu", "square_pilot_cpu"] {
+        for run in figure(stem) {
+            // The specs' store is `../store_cpu`, relative to their sweep directory.
+            let dir = run.dir.strip_prefix("../").expect("a store run").to_string();
+            planned.entry(dir).or_default().push((stem, run));
+        }
+    }
+    let mut committed = 0;
+    for task in fs::read_dir(docs.join("store_cpu")).unwrap() {
+        let task = task.unwrap().path();
+        if !task.is_dir() || task.ends_with("data") {
+            continue;
+        }
+        for method in fs::read_dir(&task).unwrap() {
+            for seed in fs::read_dir(method.unwrap().path()).unwrap() {
+                let seed = seed.unwrap().path();
+                if !seed.join("DONE").is_file() {
+                    continue;
+                }
+                let rel = seed.strip_prefix(&docs).unwrap().to_str().unwrap().to_string();
+                let runs = planned.get(&rel).unwrap_or_else(|| {
+                    panic!("{rel}: committed, but no figure spec plans it (re-keyed?)")
+                });
+                // As each figure's sweep would check it before resuming (`plan` refuses a
+                // directory holding another config). The run's `../store_cpu/…` is taken from
+                // a sweep directory that exists (the OS resolves `..` through it).
+                for (stem, run) in runs {
+                    check_existing(&docs.join("fig3_cpu"), run)
+                        .unwrap_or_else(|e| panic!("{stem}: {e}"));
+                }
+                committed += 1;
+            }
+        }
+    }
+    assert!(committed >= 15, "{committed} committed runs");
+}
