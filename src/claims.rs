@@ -11,8 +11,8 @@
 use std::fmt::Write;
 use std::path::Path;
 
-use crate::curves::{load_runs, mean_se, Run};
-use crate::verdict::{first_mean, SeedStats, Welch};
+use crate::curves::{load_runs, Run};
+use crate::verdict::{first_mean, pct, SeedStats, Welch};
 
 /// Seeds every curve needs at the budget before its claim gets a verdict.
 pub const SEEDS: usize = 3;
@@ -87,16 +87,6 @@ pub fn claims() -> Vec<Claim> {
     let c1 = |baselines: [&'static str; 4]| -> Vec<Part> {
         baselines.iter().map(|&b| part("lift", "DGN", b, BeatsOrMatches)).collect()
     };
-    let demos = |m: &str, n: u32| -> &'static str {
-        match (m, n) {
-            ("DGN", 10) => "DGN, 10 demos",
-            ("DGN", 50) => "DGN, 50 demos",
-            ("DGN", _) => "DGN, 100 demos",
-            (_, 10) => "RLPD, 10 demos",
-            (_, 50) => "RLPD, 50 demos",
-            _ => "RLPD, 100 demos",
-        }
-    };
     let widths = ["DGN (hidden 64)", "DGN (hidden 128)", "DGN (hidden 256)"];
     vec![
         Claim {
@@ -138,11 +128,11 @@ pub fn claims() -> Vec<Claim> {
             text: "more demos help both DGN and RLPD, and DGN leads at every size",
             figure: "fig6",
             parts: vec![
-                part("lift", demos("DGN", 100), demos("DGN", 10), Beats),
-                part("lift", demos("RLPD", 100), demos("RLPD", 10), Beats),
-                part("lift", demos("DGN", 10), demos("RLPD", 10), Beats),
-                part("lift", demos("DGN", 50), demos("RLPD", 50), Beats),
-                part("lift", demos("DGN", 100), demos("RLPD", 100), Beats),
+                part("lift", "DGN, 100 demos", "DGN, 10 demos", Beats),
+                part("lift", "RLPD, 100 demos", "RLPD, 10 demos", Beats),
+                part("lift", "DGN, 10 demos", "RLPD, 10 demos", Beats),
+                part("lift", "DGN, 50 demos", "RLPD, 50 demos", Beats),
+                part("lift", "DGN, 100 demos", "RLPD, 100 demos", Beats),
             ],
         },
         Claim {
@@ -292,10 +282,8 @@ pub fn table(root: &Path, scale: &str, budget: u64) -> Result<String, String> {
                 let (a, b) = (curve_name(p.panel, p.a), curve_name(p.panel, p.b));
                 let interval = match w {
                     Some(w) => format!(
-                        "{:+.1} [{:+.1}, {:+.1}]: {}",
-                        100.0 * w.diff,
-                        100.0 * w.lo,
-                        100.0 * w.hi,
+                        "{}: {}",
+                        w.in_points(),
                         if p.want.holds(w) {
                             "holds"
                         } else if p.want.contradicted(w) {
@@ -314,18 +302,11 @@ pub fn table(root: &Path, scale: &str, budget: u64) -> Result<String, String> {
             .iter()
             .map(|(panel, label, seeds)| {
                 let aucs: Vec<f64> = seeds.iter().map(|s| s.auc).collect();
-                let area = match aucs.len() {
-                    0 => "–".to_string(),
-                    1 => format!("{:.1}", 100.0 * aucs[0]),
-                    _ => {
-                        let (m, se) = mean_se(&aucs);
-                        format!("{:.1} ± {:.1}", 100.0 * m, 100.0 * se)
-                    }
-                };
                 format!(
-                    "{} (n={}): {area}; {}",
+                    "{} (n={}): {}; {}",
                     curve_name(panel, label),
                     seeds.len(),
+                    pct(&aucs),
                     first_mean(seeds, budget)
                 )
             })

@@ -70,6 +70,11 @@ impl Welch {
         Some(Welch { diff, lo: diff - t * se, hi: diff + t * se, df })
     }
 
+    /// The difference and its interval in percentage points: `+8.5 [-12.7, +29.7]`.
+    pub fn in_points(&self) -> String {
+        format!("{:+.1} [{:+.1}, {:+.1}]", 100.0 * self.diff, 100.0 * self.lo, 100.0 * self.hi)
+    }
+
     /// What the interval says about `reference` against `other`.
     pub fn reading(&self, reference: &str, other: &str) -> String {
         if self.lo > 0.0 {
@@ -145,16 +150,9 @@ pub fn verdict_table(runs: &[Run], reference: Option<&str>) -> Result<String, St
                 ("reference".to_string(), String::new())
             } else {
                 match Welch::of(&ref_auc, &aucs) {
-                    Some(w) => (
-                        format!(
-                            "{:+.1} [{:+.1}, {:+.1}] (df {:.1})",
-                            100.0 * w.diff,
-                            100.0 * w.lo,
-                            100.0 * w.hi,
-                            w.df
-                        ),
-                        w.reading(reference, label),
-                    ),
+                    Some(w) => {
+                        (format!("{} (df {:.1})", w.in_points(), w.df), w.reading(reference, label))
+                    }
                     None => ("–".into(), "needs ≥ 2 finished seeds each".into()),
                 }
             };
@@ -193,7 +191,8 @@ pub(crate) fn first_mean(seeds: &[SeedStats], budget: u64) -> String {
     out
 }
 
-fn pct(values: &[f64]) -> String {
+/// Mean ± s.e. of fractions, in percent (the mean alone for one value, `–` for none).
+pub(crate) fn pct(values: &[f64]) -> String {
     if values.is_empty() {
         return "–".into();
     }

@@ -180,10 +180,7 @@ fn check_existing(sweep_dir: &Path, run: &PlannedRun) -> Result<(), String> {
     // spelling (spec::run_key).
     if run.key.is_some() && diff.iter().any(|(k, _, _)| k == "hidden" || k == "cov_hidden") {
         let widths = |t: toml::Table| {
-            crate::train::RunConfig::from_table(t).ok().map(|c| {
-                let n = c.train.nets(1, 1);
-                (n.actor.hidden, n.critic.hidden, n.bc.hidden, n.cov.hidden)
-            })
+            crate::train::RunConfig::from_table(t).ok().map(|c| spec::net_widths(&c))
         };
         if widths(have).is_some_and(|w| Some(w) == widths(want)) {
             diff.retain(|(k, _, _)| k != "hidden" && k != "cov_hidden");
@@ -435,8 +432,11 @@ pub fn sweep(
     let mut sweeps: Vec<(PathBuf, Manifest)> = Vec::new();
     let mut jobs: Vec<local::Job> = Vec::new();
     let mut queued = std::collections::BTreeSet::new();
+    // The first spec's `[slurm]` table (Slurm takes one spec).
+    let mut slurm_spec = None;
     for spec_path in specs {
         let spec = Spec::load(spec_path)?;
+        slurm_spec.get_or_insert_with(|| spec.slurm.clone());
         let sweep_dir = place.dir(&spec);
         let manifest = plan(&spec, spec_path, &sweep_dir, extra)?;
         let todo = todo(&sweep_dir, &manifest);
@@ -487,9 +487,8 @@ pub fn sweep(
         }
         Executor::Slurm(mut o) => {
             let (sweep_dir, manifest) = &sweeps[0];
-            let spec = Spec::load(&specs[0])?;
             let todo: Vec<usize> = jobs.iter().map(|j| j.index).collect();
-            o.spec = merge_slurm(&spec.slurm, &o.spec);
+            o.spec = merge_slurm(&slurm_spec.unwrap_or_default(), &o.spec);
             let job = slurm::submit(sweep_dir, &manifest.name, &todo, &o)?;
             if o.no_wait {
                 println!("{job}");

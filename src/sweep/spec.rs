@@ -435,17 +435,31 @@ impl Spec {
 /// `k`-th successful episode of the same seeds whatever the file's size; `tests/train.rs`
 /// checks it), so the default 50-demo set and a generated 100-demo set with the same seed give
 /// the same key at `demos.num = 50`; an `mh` set's order depends on its size, so its size counts.
+/// The widths a config's nets get (`hidden = 0` and `cov_hidden = 0` are the preset's): what
+/// [`run_key`] keys, and what a store run's existing config is compared by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NetWidths {
+    pub actor: usize,
+    pub critic: usize,
+    pub bc: usize,
+    pub cov: usize,
+}
+
+pub fn net_widths(cfg: &RunConfig) -> NetWidths {
+    let n = cfg.train.nets(1, 1);
+    NetWidths { actor: n.actor.hidden, critic: n.critic.hidden, bc: n.bc.hidden, cov: n.cov.hidden }
+}
+
 pub fn run_key(cfg: &RunConfig, dataset: Option<&DatasetFile>) -> u64 {
     let mut table: toml::Table = toml::from_str(&cfg.to_toml()).expect("a config is TOML");
     table.remove("seed");
     table.remove("threads");
     // `hidden = 0` and `cov_hidden = 0` mean the preset's widths: key the widths the nets get,
     // so Fig. 7's explicit `cov_hidden = 128` is Fig. 3's default run.
-    let nets = cfg.train.nets(1, 1);
-    let widths =
-        format!("actor {} critic {} bc {}", nets.actor.hidden, nets.critic.hidden, nets.bc.hidden);
+    let w = net_widths(cfg);
+    let widths = format!("actor {} critic {} bc {}", w.actor, w.critic, w.bc);
     table.insert("hidden".into(), toml::Value::String(widths));
-    table.insert("cov_hidden".into(), toml::Value::Integer(nets.cov.hidden as i64));
+    table.insert("cov_hidden".into(), toml::Value::Integer(w.cov as i64));
     let data = match dataset {
         Some(d) if d.style == "ph" => format!("scripted-v{V}:ph:seed{}", d.seed),
         Some(d) => format!("scripted-v{V}:{}:n{}:seed{}", d.style, d.n, d.seed),
